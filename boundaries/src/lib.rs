@@ -1,0 +1,76 @@
+//! # discflow-boundaries
+//!
+//! Fixed geometry and what happens at its edges (SPEC §1):
+//!
+//! - [`Hopper`]: the symmetric hopper, optionally cut at a height (`J_i`);
+//! - [`DiscObstacle`]: one fixed disc (the paper's round obstacle);
+//! - [`FlatObstacle`]: three fixed discs side by side;
+//! - [`BelowLine`]: an exit line;
+//! - [`TopWindow`]: reinjection at the top border.
+
+pub mod below_line;
+pub mod disc_obstacle;
+pub mod flat_obstacle;
+pub mod hopper;
+pub mod top_window;
+
+pub use below_line::BelowLine;
+pub use disc_obstacle::DiscObstacle;
+pub use flat_obstacle::FlatObstacle;
+pub use hopper::Hopper;
+pub use top_window::TopWindow;
+
+use discflow_core::{Boundary, Container, DVec2, FieldError, Primitive};
+
+/// Checks that fixed discs (an obstacle) sit inside the container, do not
+/// cross its walls, and leave room for the smallest disc to pass.
+pub(crate) fn check_obstacle_fit(
+    discs: &[Primitive],
+    what: &str,
+    container: Option<(&Container, &dyn Boundary)>,
+    smallest: f64,
+) -> Result<(), FieldError> {
+    let Some((_, walls)) = container else {
+        return Ok(());
+    };
+    let mut gap = f64::INFINITY;
+    for d in discs {
+        let Primitive::Disc { centre, radius } = *d else {
+            continue;
+        };
+        if !walls.contains(centre) {
+            return Err(FieldError::new(
+                "",
+                format!(
+                    "the {what} centred at ({}, {}) is outside the container",
+                    centre.x, centre.y
+                ),
+            ));
+        }
+        gap = gap.min(walls.surface(centre).distance - radius);
+    }
+    if gap < 0.0 {
+        return Err(FieldError::new(
+            "",
+            format!(
+                "the {what} crosses the container walls (by {:.3} d); move it up or make it smaller",
+                -gap
+            ),
+        ));
+    }
+    if gap < smallest {
+        return Err(FieldError::new(
+            "",
+            format!(
+                "the {what} leaves a gap of {gap:.3} d beside the walls, narrower than the \
+                 smallest disc ({smallest} d): nothing could pass"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The nearest of several primitives, as a surface.
+pub(crate) fn nearest(prims: &[Primitive], p: DVec2) -> discflow_core::Surface {
+    discflow_core::geometry::nearest_surface(prims, p)
+}

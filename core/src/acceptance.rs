@@ -1,0 +1,34 @@
+//! Acceptance of trial moves.
+
+use std::fmt::Debug;
+
+use glam::DVec2;
+
+use crate::any::AsAny;
+use crate::error::{FieldError, Result};
+use crate::rng::SimRng;
+use crate::world::World;
+
+/// Accepts or rejects a trial position (Monte Carlo).
+///
+/// Contract: called right after [`crate::MoveProposal::propose`] with the
+/// particle still at `from`; returns whether it moves to `to`. The world is
+/// not changed by the rule; the dynamics applies the move.
+#[typetag::serde(tag = "type")]
+pub trait AcceptanceRule: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+    /// Whether particle `i` moves from `from` to `to`.
+    fn accept(&mut self, i: usize, from: DVec2, to: DVec2, world: &World, rng: &mut SimRng)
+    -> bool;
+
+    /// Checks the fields; the error names the field.
+    fn validate(&self) -> Result<(), FieldError> {
+        Ok(())
+    }
+
+    /// Called once per replica before the first step.
+    fn setup(&mut self, _world: &World) -> Result<()> {
+        Ok(())
+    }
+}
+
+dyn_clone::clone_trait_object!(AcceptanceRule);

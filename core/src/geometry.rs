@@ -1,0 +1,256 @@
+//! Geometric primitives that boundaries are made of.
+//!
+//! A boundary that can describe its surface as [`Primitive`]s gets the fast
+//! path: the scene stores the primitives in a flat list, finds which ones can
+//! touch each grid cell once, and the overlap test and the contact force
+//! evaluate them inline. Others are evaluated through [`crate::Boundary::surface`].
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// An axis-aligned box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Aabb {
+    /// Lower-left corner.
+    pub min: DVec2,
+    /// Upper-right corner.
+    pub max: DVec2,
+}
+
+impl Aabb {
+    /// The box spanned by two corners, in any order.
+    pub fn new(a: DVec2, b: DVec2) -> Self {
+        Self {
+            min: a.min(b),
+            max: a.max(b),
+        }
+    }
+
+    /// The smallest box holding both.
+    pub fn union(self, other: Aabb) -> Aabb {
+        Aabb {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    /// The box grown by `margin` on every side.
+    pub fn expand(self, margin: f64) -> Aabb {
+        Aabb {
+            min: self.min - DVec2::splat(margin),
+            max: self.max + DVec2::splat(margin),
+        }
+    }
+
+    /// Width and height.
+    pub fn size(&self) -> DVec2 {
+        self.max - self.min
+    }
+
+    /// Whether `p` lies inside or on the box.
+    pub fn contains(&self, p: DVec2) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// Euclidean distance from `p` to the box (0 inside).
+    pub fn distance(&self, p: DVec2) -> f64 {
+        let d = (self.min - p).max(p - self.max).max(DVec2::ZERO);
+        d.length()
+    }
+}
+
+/// Distance from a point to a surface, with the direction away from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Signed distance from the point to the surface: positive on the free
+    /// side, negative inside a solid object (a disc obstacle).
+    pub distance: f64,
+    /// Unit vector at the closest surface point, pointing toward the point
+    /// (the direction a contact force pushes a disc).
+    pub normal: DVec2,
+}
+
+impl Surface {
+    /// No surface at all: infinitely far.
+    pub const FAR: Surface = Surface {
+        distance: f64::INFINITY,
+        normal: DVec2::Y,
+    };
+
+    /// The nearer of two surfaces.
+    pub fn nearer(self, other: Surface) -> Surface {
+        if other.distance < self.distance {
+            other
+        } else {
+            self
+        }
+    }
+}
+
+/// A line segment from `a` to `b`. Distance is to the segment, so a point
+/// beyond an end sees that end point, not the infinite line.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Segment {
+    /// First end.
+    pub a: DVec2,
+    /// Second end.
+    pub b: DVec2,
+    ab: DVec2,
+    inv_len2: f64,
+}
+
+impl Segment {
+    /// The segment between two points (which must differ).
+    pub fn new(a: DVec2, b: DVec2) -> Self {
+        let ab = b - a;
+        let len2 = ab.length_squared();
+        Self {
+            a,
+            b,
+            ab,
+            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
+        }
+    }
+
+    /// The point of the segment closest to `p`.
+    #[inline]
+    pub fn closest(&self, p: DVec2) -> DVec2 {
+        let t = ((p - self.a).dot(self.ab) * self.inv_len2).clamp(0.0, 1.0);
+        self.a + self.ab * t
+    }
+
+    /// Squared distance from `p` to the segment.
+    #[inline]
+    pub fn distance_squared(&self, p: DVec2) -> f64 {
+        (p - self.closest(p)).length_squared()
+    }
+}
+
+/// A built-in surface piece.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Primitive {
+    /// A wall segment (unsigned distance).
+    Segment(Segment),
+    /// A fixed solid disc (signed distance `|p - centre| - radius`).
+    Disc {
+        /// Centre.
+        centre: DVec2,
+        /// Radius.
+        radius: f64,
+    },
+}
+
+impl Primitive {
+    /// A wall segment from `a` to `b`.
+    pub fn segment(a: DVec2, b: DVec2) -> Self {
+        Primitive::Segment(Segment::new(a, b))
+    }
+
+    /// A fixed disc of the given diameter.
+    pub fn disc(centre: DVec2, diameter: f64) -> Self {
+        Primitive::Disc {
+            centre,
+            radius: 0.5 * diameter,
+        }
+    }
+
+    /// Whether a disc of radius `r` centred at `p` overlaps this piece:
+    /// distance from `p` to the surface `< r` (SPEC §1).
+    #[inline(always)]
+    pub fn overlaps(&self, p: DVec2, r: f64) -> bool {
+        match self {
+            Primitive::Segment(s) => s.distance_squared(p) < r * r,
+            Primitive::Disc { centre, radius } => {
+                let s = radius + r;
+                (p - *centre).length_squared() < s * s
+            }
+        }
+    }
+
+    /// Signed distance from `p` and the normal toward `p`.
+    #[inline]
+    pub fn surface(&self, p: DVec2) -> Surface {
+        match self {
+            Primitive::Segment(s) => {
+                let d = p - s.closest(p);
+                let len = d.length();
+                let normal = if len > 0.0 {
+                    d / len
+                } else {
+                    s.ab.perp().normalize_or(DVec2::Y)
+                };
+                Surface {
+                    distance: len,
+                    normal,
+                }
+            }
+            Primitive::Disc { centre, radius } => {
+                let d = p - *centre;
+                let len = d.length();
+                let normal = if len > 0.0 { d / len } else { DVec2::Y };
+                Surface {
+                    distance: len - radius,
+                    normal,
+                }
+            }
+        }
+    }
+
+    /// A box holding the piece.
+    pub fn bounds(&self) -> Aabb {
+        match self {
+            Primitive::Segment(s) => Aabb::new(s.a, s.b),
+            Primitive::Disc { centre, radius } => Aabb {
+                min: *centre - DVec2::splat(*radius),
+                max: *centre + DVec2::splat(*radius),
+            },
+        }
+    }
+
+    /// A lower bound of the distance from this piece to any point of `area`
+    /// (used to decide which grid cells can see it).
+    pub fn distance_to_box(&self, area: &Aabb) -> f64 {
+        let centre = 0.5 * (area.min + area.max);
+        let half_diagonal = 0.5 * area.size().length();
+        // signed: a cell inside a solid disc is as near as can be
+        (self.surface(centre).distance - half_diagonal).max(0.0)
+    }
+}
+
+/// The nearest surface among several primitives.
+pub fn nearest_surface(pieces: &[Primitive], p: DVec2) -> Surface {
+    pieces
+        .iter()
+        .fold(Surface::FAR, |best, piece| best.nearer(piece.surface(p)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segment_distance_uses_the_end_points() {
+        let s = Segment::new(DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0));
+        assert_eq!(s.distance_squared(DVec2::new(0.5, 2.0)), 4.0);
+        // beyond the end: distance to the end point, not to the line
+        assert!((s.distance_squared(DVec2::new(4.0, 4.0)) - 25.0).abs() < 1e-12);
+        assert!((s.distance_squared(DVec2::new(-3.0, 0.0)) - 9.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn disc_distance_is_signed() {
+        let d = Primitive::disc(DVec2::ZERO, 2.0);
+        assert_eq!(d.surface(DVec2::new(3.0, 0.0)).distance, 2.0);
+        assert_eq!(d.surface(DVec2::new(0.5, 0.0)).distance, -0.5);
+        assert!(d.overlaps(DVec2::new(1.4, 0.0), 0.5));
+        assert!(!d.overlaps(DVec2::new(1.5, 0.0), 0.5));
+    }
+
+    #[test]
+    fn box_distance_bounds_the_true_distance() {
+        let s = Primitive::segment(DVec2::new(0.0, 0.0), DVec2::new(0.0, 10.0));
+        let cell = Aabb::new(DVec2::new(2.0, 2.0), DVec2::new(3.0, 3.0));
+        let lower = s.distance_to_box(&cell);
+        assert!(lower <= 2.0 && lower > 1.0);
+    }
+}

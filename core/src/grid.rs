@@ -1,0 +1,336 @@
+//! A uniform cell grid for neighbour queries.
+//!
+//! Cells are squares of side at least the largest interaction range, so every
+//! disc that can touch a point lies in the 3 × 3 block of cells around it.
+//! Each cell holds up to `capacity` slots, stored contiguously with the
+//! particle's position and radius, so a neighbour scan reads memory in order
+//! and never looks up the particle store. When a cell overflows (soft discs
+//! squeezed together, a user's exotic state) the grid rebuilds itself with
+//! twice the capacity: rare, and never a failure.
+//!
+//! Points outside the grid's area are clamped into the border cells. Clamping
+//! never separates two points that are closer than one cell, so queries stay
+//! exact; the border cells just get busier.
+
+use glam::DVec2;
+
+use crate::geometry::Aabb;
+
+const NONE: u32 = u32::MAX;
+
+/// `x.floor() as i32` without the libm call that baseline x86-64 (no
+/// SSE4.1 `roundsd`) makes for `floor`; saturates like `as`.
+#[inline(always)]
+fn fast_floor(x: f64) -> i32 {
+    let t = x as i32;
+    t.saturating_sub((x < t as f64) as i32)
+}
+
+/// One particle's entry in a cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C, align(32))]
+pub struct Slot {
+    /// Centre.
+    pub pos: DVec2,
+    /// Radius.
+    pub radius: f64,
+    /// Particle id.
+    pub id: u32,
+}
+
+const EMPTY: Slot = Slot {
+    pos: DVec2::ZERO,
+    radius: 0.0,
+    id: NONE,
+};
+
+/// The grid. Owned by a [`crate::World`], kept in step with its particles.
+#[derive(Debug, Clone)]
+pub struct CellGrid {
+    origin: DVec2,
+    cell: f64,
+    inv_cell: f64,
+    nx: i32,
+    ny: i32,
+    capacity: usize,
+    count: Vec<u32>,
+    slots: Vec<Slot>,
+    home: Vec<u32>,
+}
+
+impl CellGrid {
+    /// A grid over `area` with cells of side at least `cell`, for `n` particles.
+    pub fn new(area: Aabb, cell: f64, n: usize) -> Self {
+        assert!(cell > 0.0 && cell.is_finite(), "cell size must be positive");
+        let size = area.size();
+        let nx = ((size.x / cell).floor() as i32).clamp(1, 1 << 14);
+        let ny = ((size.y / cell).floor() as i32).clamp(1, 1 << 14);
+        // stretch the cells to tile the area exactly (never below `cell`)
+        let cell = (size.x / nx as f64).max(size.y / ny as f64).max(cell);
+        let capacity = 4;
+        let cells = (nx * ny) as usize;
+        Self {
+            origin: area.min,
+            cell,
+            inv_cell: 1.0 / cell,
+            nx,
+            ny,
+            capacity,
+            count: vec![0; cells],
+            slots: vec![EMPTY; cells * capacity],
+            home: vec![NONE; n],
+        }
+    }
+
+    /// Side of a cell.
+    pub fn cell_size(&self) -> f64 {
+        self.cell
+    }
+
+    /// Number of cells along x and y.
+    pub fn dims(&self) -> (i32, i32) {
+        (self.nx, self.ny)
+    }
+
+    /// The area of cell `(ix, iy)`.
+    pub fn cell_area(&self, ix: i32, iy: i32) -> Aabb {
+        let min = self.origin + DVec2::new(ix as f64, iy as f64) * self.cell;
+        Aabb {
+            min,
+            max: min + DVec2::splat(self.cell),
+        }
+    }
+
+    /// Unclamped cell coordinates of `p`.
+    #[inline(always)]
+    pub fn raw_coords(&self, p: DVec2) -> (i32, i32) {
+        let q = (p - self.origin) * self.inv_cell;
+        (fast_floor(q.x), fast_floor(q.y))
+    }
+
+    /// Whether raw coordinates fall inside the grid.
+    #[inline(always)]
+    pub fn in_grid(&self, (ix, iy): (i32, i32)) -> bool {
+        (ix as u32) < self.nx as u32 && (iy as u32) < self.ny as u32
+    }
+
+    /// Coordinates clamped into the grid.
+    #[inline(always)]
+    pub fn clamp(&self, (ix, iy): (i32, i32)) -> (i32, i32) {
+        (ix.clamp(0, self.nx - 1), iy.clamp(0, self.ny - 1))
+    }
+
+    /// Linear index of (clamped) cell coordinates.
+    #[inline(always)]
+    pub fn index(&self, (ix, iy): (i32, i32)) -> usize {
+        (iy * self.nx + ix) as usize
+    }
+
+    /// Whether particle `id` is in the grid.
+    pub fn contains(&self, id: usize) -> bool {
+        self.home[id] != NONE
+    }
+
+    /// Number of particles in the grid.
+    pub fn len(&self) -> usize {
+        self.count.iter().map(|c| *c as usize).sum()
+    }
+
+    /// Whether the grid holds no particle.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Adds particle `id` (not yet in the grid).
+    pub fn insert(&mut self, id: usize, pos: DVec2, radius: f64) {
+        debug_assert_eq!(self.home[id], NONE, "particle {id} inserted twice");
+        let cell = self.index(self.clamp(self.raw_coords(pos)));
+        if self.count[cell] as usize == self.capacity {
+            self.grow();
+        }
+        let slot = cell * self.capacity + self.count[cell] as usize;
+        self.slots[slot] = Slot {
+            pos,
+            radius,
+            id: id as u32,
+        };
+        self.count[cell] += 1;
+        self.home[id] = slot as u32;
+    }
+
+    /// Takes particle `id` out of the grid (it must be in it).
+    pub fn remove(&mut self, id: usize) {
+        let slot = self.home[id] as usize;
+        debug_assert_ne!(slot, NONE as usize, "particle {id} not in the grid");
+        let cell = slot / self.capacity;
+        let last = cell * self.capacity + self.count[cell] as usize - 1;
+        if slot != last {
+            let moved = self.slots[last];
+            self.slots[slot] = moved;
+            self.home[moved.id as usize] = slot as u32;
+        }
+        self.slots[last] = EMPTY;
+        self.count[cell] -= 1;
+        self.home[id] = NONE;
+    }
+
+    /// Moves particle `id` (in the grid) to `pos`.
+    #[inline]
+    pub fn relocate(&mut self, id: usize, pos: DVec2) {
+        let slot = self.home[id] as usize;
+        let cell = self.index(self.clamp(self.raw_coords(pos)));
+        if slot / self.capacity == cell {
+            self.slots[slot].pos = pos;
+        } else {
+            let radius = self.slots[slot].radius;
+            self.remove(id);
+            self.insert(id, pos, radius);
+        }
+    }
+
+    /// Empties the grid.
+    pub fn clear(&mut self) {
+        self.count.fill(0);
+        self.slots.fill(EMPTY);
+        self.home.fill(NONE);
+    }
+
+    fn grow(&mut self) {
+        let entries: Vec<Slot> = self
+            .slots
+            .iter()
+            .copied()
+            .filter(|s| s.id != NONE)
+            .collect();
+        self.capacity *= 2;
+        self.count.fill(0);
+        self.slots = vec![EMPTY; self.count.len() * self.capacity];
+        self.home.fill(NONE);
+        for s in entries {
+            self.insert(s.id as usize, s.pos, s.radius);
+        }
+    }
+
+    /// The occupied slots of one cell.
+    #[inline(always)]
+    pub fn cell_slots(&self, cell: usize) -> &[Slot] {
+        let start = cell * self.capacity;
+        &self.slots[start..start + self.count[cell] as usize]
+    }
+
+    /// Whether a disc of radius `radius` at `pos` overlaps any particle in the
+    /// grid other than `exclude`: `|pos - p_j| < radius + r_j`.
+    #[inline(always)]
+    pub fn overlaps_any(&self, pos: DVec2, radius: f64, exclude: u32) -> bool {
+        let (cx, cy) = self.clamp(self.raw_coords(pos));
+        let x0 = (cx - 1).max(0);
+        let x1 = (cx + 1).min(self.nx - 1);
+        let y0 = (cy - 1).max(0);
+        let y1 = (cy + 1).min(self.ny - 1);
+        for iy in y0..=y1 {
+            let row = (iy * self.nx) as usize;
+            for ix in x0..=x1 {
+                let cell = row + ix as usize;
+                let start = cell * self.capacity;
+                let end = start + self.count[cell] as usize;
+                for s in &self.slots[start..end] {
+                    let d = pos - s.pos;
+                    let reach = radius + s.radius;
+                    if d.length_squared() < reach * reach && s.id != exclude {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Calls `f` for every particle in the 3 × 3 block of cells around `pos`
+    /// (a superset of those within one cell size of it).
+    #[inline]
+    pub fn for_each_near(&self, pos: DVec2, mut f: impl FnMut(&Slot)) {
+        let (cx, cy) = self.clamp(self.raw_coords(pos));
+        for iy in (cy - 1).max(0)..=(cy + 1).min(self.ny - 1) {
+            for ix in (cx - 1).max(0)..=(cx + 1).min(self.nx - 1) {
+                for s in self.cell_slots(self.index((ix, iy))) {
+                    f(s);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid() -> CellGrid {
+        CellGrid::new(
+            Aabb::new(DVec2::new(-5.0, -5.0), DVec2::new(5.0, 5.0)),
+            1.0,
+            64,
+        )
+    }
+
+    #[test]
+    fn overlap_query_matches_brute_force() {
+        let mut g = grid();
+        let mut rng = crate::rng::stream(5, 0);
+        let mut pts = Vec::new();
+        for id in 0..64 {
+            let p = DVec2::new(
+                crate::rng::uniform_in(&mut rng, -7.0, 7.0),
+                crate::rng::uniform_in(&mut rng, -7.0, 7.0),
+            );
+            g.insert(id, p, 0.5);
+            pts.push(p);
+        }
+        for _ in 0..2000 {
+            let q = DVec2::new(
+                crate::rng::uniform_in(&mut rng, -8.0, 8.0),
+                crate::rng::uniform_in(&mut rng, -8.0, 8.0),
+            );
+            let brute = pts
+                .iter()
+                .enumerate()
+                .any(|(i, p)| i != 3 && (q - *p).length() < 1.0);
+            assert_eq!(g.overlaps_any(q, 0.5, 3), brute, "at {q}");
+        }
+    }
+
+    #[test]
+    fn fast_floor_matches_floor() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1.0,
+            -0.5,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            1.999,
+            7.5,
+            1e12,
+            -1e12,
+            f64::NAN,
+        ] {
+            assert_eq!(fast_floor(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    #[test]
+    fn overflowing_cell_grows_and_keeps_everyone() {
+        let mut g = grid();
+        for id in 0..20 {
+            g.insert(id, DVec2::new(0.1 + 0.01 * id as f64, 0.2), 0.5);
+        }
+        assert_eq!(g.len(), 20);
+        g.remove(7);
+        g.relocate(3, DVec2::new(3.5, 3.5));
+        assert_eq!(g.len(), 19);
+        assert!(!g.contains(7));
+        assert!(g.overlaps_any(DVec2::new(3.6, 3.6), 0.5, 99));
+        assert!(!g.overlaps_any(DVec2::new(3.6, 3.6), 0.5, 3));
+    }
+}

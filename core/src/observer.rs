@@ -1,0 +1,40 @@
+//! Measurements.
+
+use std::fmt::Debug;
+
+use crate::any::AsAny;
+use crate::engine::{RunPlan, StepInfo};
+use crate::error::{FieldError, Result};
+use crate::event::Event;
+use crate::world::World;
+
+/// Measures something during the measurement window.
+///
+/// Contract, in order: [`Observer::setup`] once, after the warm-up; then for
+/// every measured step, [`Observer::on_event`] for each of the step's events
+/// and [`Observer::observe`] with the world after the step; finally
+/// [`Observer::finish`], which returns the typed result serialised to JSON.
+/// Observers read the world; they never change it.
+#[typetag::serde(tag = "type")]
+pub trait Observer: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+    /// Checks the fields; the error names the field.
+    fn validate(&self) -> Result<(), FieldError> {
+        Ok(())
+    }
+
+    /// Called once, when the measurement window starts.
+    fn setup(&mut self, _world: &World, _plan: &RunPlan) -> Result<()> {
+        Ok(())
+    }
+
+    /// Called for each event of a measured step.
+    fn on_event(&mut self, _event: &Event, _info: &StepInfo) {}
+
+    /// Called after each measured step.
+    fn observe(&mut self, _world: &World, _info: &StepInfo) {}
+
+    /// The result, as JSON (a serialised result struct).
+    fn finish(&mut self, world: &World, plan: &RunPlan) -> Result<serde_json::Value>;
+}
+
+dyn_clone::clone_trait_object!(Observer);

@@ -1,0 +1,88 @@
+//! The plugin catalogue behind `discflow plugins`.
+//!
+//! A plugin does not need to be listed here to work (typetag finds it);
+//! listing it makes it discoverable from the command line with an example
+//! that the test suite checks parses.
+//!
+//! ```
+//! discflow_core::inventory::submit! {
+//!     discflow_core::PluginInfo {
+//!         kind: discflow_core::PluginKind::Proposal,
+//!         name: "MyMove",
+//!         summary: "steps uniform in a square",
+//!         example: "type = \"MyMove\"\ndelta = 0.05",
+//!     }
+//! }
+//! ```
+
+/// Which trait a plugin implements (which scenario table it goes in).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum PluginKind {
+    /// `[model]`.
+    Model,
+    /// `[model] proposal = {...}` (Monte Carlo).
+    Proposal,
+    /// `[model] acceptance = {...}` (Monte Carlo).
+    Acceptance,
+    /// `[[boundaries]]`.
+    Boundary,
+    /// `[exit]`.
+    Exit,
+    /// `[reinjection]`.
+    Reinjection,
+    /// `[placement]`.
+    Placement,
+    /// `[[observers]]`.
+    Observer,
+}
+
+impl PluginKind {
+    /// Every kind, in the order a scenario file uses them.
+    pub const ALL: [PluginKind; 8] = [
+        PluginKind::Placement,
+        PluginKind::Boundary,
+        PluginKind::Model,
+        PluginKind::Proposal,
+        PluginKind::Acceptance,
+        PluginKind::Exit,
+        PluginKind::Reinjection,
+        PluginKind::Observer,
+    ];
+
+    /// Where this kind goes in a scenario file.
+    pub fn table(&self) -> &'static str {
+        match self {
+            PluginKind::Model => "[model]",
+            PluginKind::Proposal => "[model] proposal",
+            PluginKind::Acceptance => "[model] acceptance",
+            PluginKind::Boundary => "[[boundaries]]",
+            PluginKind::Exit => "[exit]",
+            PluginKind::Reinjection => "[reinjection]",
+            PluginKind::Placement => "[placement]",
+            PluginKind::Observer => "[[observers]]",
+        }
+    }
+}
+
+/// One catalogue entry.
+#[derive(Debug)]
+pub struct PluginInfo {
+    /// The trait it implements.
+    pub kind: PluginKind,
+    /// Its `type = "..."` name.
+    pub name: &'static str,
+    /// One line on what it does.
+    pub summary: &'static str,
+    /// A TOML table body that configures it, every field shown with its
+    /// default (comments say which are optional).
+    pub example: &'static str,
+}
+
+inventory::collect!(PluginInfo);
+
+/// Every registered plugin, sorted by kind and name.
+pub fn plugins() -> Vec<&'static PluginInfo> {
+    let mut all: Vec<&PluginInfo> = inventory::iter::<PluginInfo>.into_iter().collect();
+    all.sort_by_key(|p| (p.kind, p.name));
+    all
+}

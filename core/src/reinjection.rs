@@ -1,0 +1,38 @@
+//! Where particles that left come back.
+
+use std::fmt::Debug;
+
+use glam::DVec2;
+
+use crate::any::AsAny;
+use crate::error::FieldError;
+use crate::rng::SimRng;
+use crate::scene::Scene;
+use crate::world::World;
+
+/// Puts a particle that left back into the system, keeping `N` constant.
+///
+/// Contract: [`Reinjection::reinject`] is called for particle `i` right
+/// after it left (it is still at its exit position, and still in the grid)
+/// and, while it waits outside, again at the start of later steps. It
+/// returns where the particle re-enters, or `None` when there is no room
+/// now; it must not return a position that overlaps anything if the model
+/// is hard-core (check with [`World::overlaps`]).
+#[typetag::serde(tag = "type")]
+pub trait Reinjection: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+    /// Called once per replica, before the first step, with the geometry
+    /// (for example to read the container's top border).
+    fn setup(&mut self, _scene: &Scene) -> Result<(), FieldError> {
+        Ok(())
+    }
+
+    /// Where particle `i` re-enters, or `None` if it has to wait.
+    fn reinject(&mut self, i: usize, world: &World, rng: &mut SimRng) -> Option<DVec2>;
+
+    /// Checks the fields; the error names the field.
+    fn validate(&self) -> Result<(), FieldError> {
+        Ok(())
+    }
+}
+
+dyn_clone::clone_trait_object!(Reinjection);

@@ -1,0 +1,172 @@
+//! The state of one replica: the shared scene, the particles, and the grid
+//! that indexes them.
+
+use std::sync::Arc;
+
+use glam::DVec2;
+
+use crate::grid::CellGrid;
+use crate::particles::{ParticleState, Particles};
+use crate::scene::Scene;
+
+/// One replica's world.
+///
+/// Invariant: a particle is in the grid exactly when it is
+/// [`ParticleState::Active`], at the position stored in [`Particles`].
+/// Change positions through [`World::move_to`] (one particle) or, after
+/// changing many through [`World::particles_mut`], call
+/// [`World::rebuild_grid`].
+#[derive(Debug, Clone)]
+pub struct World {
+    scene: Arc<Scene>,
+    particles: Particles,
+    grid: CellGrid,
+}
+
+impl World {
+    /// A world with `particles` not yet placed (all outside the grid).
+    pub fn new(scene: Arc<Scene>, mut particles: Particles) -> Self {
+        let grid = scene.new_grid(particles.len());
+        particles.state.fill(ParticleState::Waiting);
+        Self {
+            scene,
+            particles,
+            grid,
+        }
+    }
+
+    /// The fixed geometry.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The shared handle to the fixed geometry.
+    pub fn scene_arc(&self) -> &Arc<Scene> {
+        &self.scene
+    }
+
+    /// The particles (read-only).
+    #[inline(always)]
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The particles, mutable. Changing positions or states of particles this
+    /// way leaves the grid stale until [`World::rebuild_grid`].
+    #[inline(always)]
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        &mut self.particles
+    }
+
+    /// The neighbour grid.
+    pub fn grid(&self) -> &CellGrid {
+        &self.grid
+    }
+
+    /// Number of particles, active or waiting.
+    pub fn len(&self) -> usize {
+        self.particles.len()
+    }
+
+    /// Whether the world has no particles.
+    pub fn is_empty(&self) -> bool {
+        self.particles.is_empty()
+    }
+
+    /// Position of particle `i`.
+    #[inline(always)]
+    pub fn position(&self, i: usize) -> DVec2 {
+        self.particles.position[i]
+    }
+
+    /// Whether particle `i`, put at `p`, would overlap a boundary or another
+    /// active particle (SPEC §1 overlap rule).
+    #[inline(always)]
+    pub fn overlaps(&self, i: usize, p: DVec2) -> bool {
+        self.disc_overlaps(p, self.particles.radius[i], i as u32)
+    }
+
+    /// Whether a disc of radius `r` at `p` would overlap a boundary or an
+    /// active particle other than `exclude`.
+    #[inline(always)]
+    pub fn disc_overlaps(&self, p: DVec2, r: f64, exclude: u32) -> bool {
+        let coords = self.grid.raw_coords(p);
+        let pieces = self.scene.pieces_near(coords);
+        if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
+            return true;
+        }
+        self.grid.overlaps_any(p, r, exclude)
+    }
+
+    /// Puts a waiting particle into the system at `p` (no overlap check).
+    pub fn activate(&mut self, i: usize, p: DVec2) {
+        debug_assert_eq!(self.particles.state[i], ParticleState::Waiting);
+        self.particles.position[i] = p;
+        self.particles.state[i] = ParticleState::Active;
+        self.grid.insert(i, p, self.particles.radius[i]);
+    }
+
+    /// Moves an active particle to `p` (no overlap check).
+    #[inline(always)]
+    pub fn move_to(&mut self, i: usize, p: DVec2) {
+        self.particles.position[i] = p;
+        self.grid.relocate(i, p);
+    }
+
+    /// Takes an active particle out of the system: it waits outside.
+    pub fn deactivate(&mut self, i: usize) {
+        debug_assert_eq!(self.particles.state[i], ParticleState::Active);
+        self.grid.remove(i);
+        self.particles.state[i] = ParticleState::Waiting;
+    }
+
+    /// Re-indexes every active particle (after bulk changes).
+    pub fn rebuild_grid(&mut self) {
+        self.grid.clear();
+        for i in 0..self.particles.len() {
+            if self.particles.state[i] == ParticleState::Active {
+                self.grid
+                    .insert(i, self.particles.position[i], self.particles.radius[i]);
+            }
+        }
+    }
+
+    /// Brute-force overlap scan, independent of the grid and the cell lists:
+    /// the first overlapping pair of active particles, or particle and
+    /// boundary, found. O(N²); for tests and `--check`.
+    pub fn find_overlap(&self) -> Option<Overlap> {
+        let p = &self.particles;
+        let active: Vec<usize> = (0..p.len())
+            .filter(|&i| p.state[i] == ParticleState::Active)
+            .collect();
+        for (k, &i) in active.iter().enumerate() {
+            if let Some(b) = self.scene.overlapping_boundary(p.position[i], p.radius[i]) {
+                return Some(Overlap::Boundary {
+                    particle: i,
+                    boundary: b,
+                });
+            }
+            for &j in &active[k + 1..] {
+                let reach = p.radius[i] + p.radius[j];
+                if (p.position[i] - p.position[j]).length_squared() < reach * reach {
+                    return Some(Overlap::Pair(i, j));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// An overlap found by [`World::find_overlap`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Overlap {
+    /// Two particles.
+    Pair(usize, usize),
+    /// A particle and a boundary (index in scenario order).
+    Boundary {
+        /// The particle.
+        particle: usize,
+        /// The boundary.
+        boundary: usize,
+    },
+}

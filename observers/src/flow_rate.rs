@@ -1,0 +1,125 @@
+//! The flow rate `J` (SPEC §4).
+
+use discflow_core::engine::{RunPlan, StepInfo};
+use discflow_core::{
+    Event, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::stats::mean_stderr;
+
+/// Counts particles leaving through the exit during the measurement window
+/// — every particle, also when several leave in one step — and divides by
+/// the window's model time: `J_a` (or `J_i` in a cut hopper), per cycle in
+/// Monte Carlo, per unit time in MD.
+///
+/// The window is also split into `blocks` equal blocks; their rates show
+/// whether the flow was steady and give a within-run error estimate.
+///
+/// ```toml
+/// [[observers]]
+/// type = "FlowRate"
+/// blocks = 10   # optional
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlowRate {
+    /// Number of equal blocks of the measurement window.
+    #[serde(default = "default_blocks")]
+    pub blocks: u32,
+    #[serde(skip)]
+    counts: Vec<u64>,
+    #[serde(skip)]
+    steps: u64,
+}
+
+fn default_blocks() -> u32 {
+    10
+}
+
+impl Default for FlowRate {
+    fn default() -> Self {
+        Self {
+            blocks: default_blocks(),
+            counts: Vec::new(),
+            steps: 0,
+        }
+    }
+}
+
+/// What [`FlowRate`] measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlowRateResult {
+    /// Particles that left.
+    pub egress: u64,
+    /// Model time measured.
+    pub time: f64,
+    /// `egress / time`.
+    pub flow_rate: f64,
+    /// Flow rate in each block, in order.
+    pub block_rates: Vec<f64>,
+    /// Standard error of the mean over the blocks (`None` for one block).
+    pub block_stderr: Option<f64>,
+}
+
+#[typetag::serde]
+impl Observer for FlowRate {
+    fn validate(&self) -> Result<(), FieldError> {
+        if self.blocks == 0 {
+            return Err(FieldError::new("blocks", "expected at least 1"));
+        }
+        Ok(())
+    }
+
+    fn setup(&mut self, _world: &World, plan: &RunPlan) -> Result<()> {
+        let blocks = (self.blocks as u64).min(plan.measure).max(1);
+        self.counts = vec![0; blocks as usize];
+        self.steps = plan.measure.max(1);
+        Ok(())
+    }
+
+    fn on_event(&mut self, event: &Event, info: &StepInfo) {
+        if let Event::Egress { .. } = event {
+            let blocks = self.counts.len();
+            let block = ((info.step - 1) * blocks as u64 / self.steps) as usize;
+            self.counts[block.min(blocks - 1)] += 1;
+        }
+    }
+
+    fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
+        let blocks = self.counts.len() as u64;
+        let egress: u64 = self.counts.iter().sum();
+        let time = plan.measure as f64 * plan.step_time;
+        let block_rates: Vec<f64> = (0..blocks)
+            .map(|b| {
+                let start = b * self.steps / blocks;
+                let end = (b + 1) * self.steps / blocks;
+                self.counts[b as usize] as f64 / ((end - start) as f64 * plan.step_time)
+            })
+            .collect();
+        let result = FlowRateResult {
+            egress,
+            time,
+            flow_rate: if time > 0.0 {
+                egress as f64 / time
+            } else {
+                0.0
+            },
+            block_stderr: mean_stderr(&block_rates).1,
+            block_rates,
+        };
+        serde_json::to_value(result).map_err(|e| discflow_core::Error::Run {
+            step: plan.measure,
+            message: e.to_string(),
+        })
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Observer,
+        name: "FlowRate",
+        summary: "egress per unit model time over the measurement window (J_a, or J_i in a cut hopper), with block rates",
+        example: "type = \"FlowRate\"\nblocks = 10   # optional: equal blocks of the window",
+    }
+}

@@ -1,0 +1,32 @@
+//! # discflow-scenarios
+//!
+//! Scenario files and what runs them:
+//!
+//! - [`schema`]: the file format ([`Scenario`]);
+//! - [`load`]: text → validated [`LoadedScenario`], with located errors
+//!   ([`ScenarioError`]) and `--set` overrides ([`Override`]);
+//! - [`replica`]: build and run one replica;
+//! - [`runner`]: all replicas in parallel, with progress, into result files;
+//! - [`results`]: the result file types;
+//! - [`embedded`]: scenarios built into the program.
+//!
+//! Linking this crate links every built-in plugin.
+
+pub mod embedded;
+pub mod load;
+pub mod replica;
+pub mod results;
+pub mod runner;
+pub mod schema;
+pub mod source;
+
+pub use load::{LoadedScenario, load_embedded, load_file, load_text};
+pub use results::{ReplicaResult, Summary};
+pub use runner::{ProgressMode, RunError, RunOptions};
+pub use schema::Scenario;
+pub use source::{Override, ScenarioError, Source};
+
+// Name the plugin crates so that their typetag registrations are linked.
+pub use discflow_boundaries as boundaries;
+pub use discflow_models as models;
+pub use discflow_observers as observers;

@@ -1,0 +1,347 @@
+//! From scenario text to a validated, runnable scenario.
+//!
+//! 1. parse the TOML and note where every field is ([`Source`]);
+//! 2. apply the `--set` overrides;
+//! 3. deserialise (unknown fields and plugin types are errors);
+//! 4. validate every field and compile the geometry.
+//!
+//! Every error names the file, the line and column (or the `--set` that
+//! caused it), the field path, and what was expected.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use discflow_boundaries::TopWindow;
+use discflow_core::engine::RunPlan;
+use discflow_core::exit::ExitRule;
+use discflow_core::{FieldError, Reinjection, Scene};
+
+use crate::schema::Scenario;
+use crate::source::{Override, ScenarioError, Source};
+
+/// A scenario ready to run.
+#[derive(Debug, Clone)]
+pub struct LoadedScenario {
+    /// The text it came from.
+    pub source: Source,
+    /// The command-line overrides applied to it.
+    pub overrides: Vec<Override>,
+    /// The scenario after the overrides.
+    pub scenario: Scenario,
+    /// Overridden paths and their values (the `params` of the results).
+    pub params: serde_json::Map<String, serde_json::Value>,
+    /// The compiled geometry, shared by all replicas.
+    pub scene: Arc<Scene>,
+    /// Steps per window and the clog threshold.
+    pub plan: RunPlan,
+    /// The exit, compiled.
+    pub exit: ExitRule,
+    /// The reinjection rule (default TopWindow when there is an exit).
+    pub reinjection: Option<Box<dyn Reinjection>>,
+}
+
+impl LoadedScenario {
+    /// Total number of particles.
+    pub fn particle_count(&self) -> usize {
+        self.scenario.particles.iter().map(|g| g.count).sum()
+    }
+
+    /// The scenario as TOML, after overrides and with defaults filled in.
+    pub fn resolved_toml(&self) -> String {
+        toml::Value::try_from(&self.scenario)
+            .ok()
+            .and_then(|v| toml::to_string(&v).ok())
+            .unwrap_or_else(|| self.source.text.clone())
+    }
+}
+
+/// Reads and loads a scenario file.
+pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, ScenarioError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+        file: file.clone(),
+        location: None,
+        field: String::new(),
+        origin: None,
+        message: format!("cannot read the scenario file: {e}"),
+    })?;
+    load_text(&file, &text, overrides)
+}
+
+/// Loads scenario text; `file` names it in messages.
+pub fn load_text(
+    file: &str,
+    text: &str,
+    overrides: &[Override],
+) -> Result<LoadedScenario, ScenarioError> {
+    let source = Source::new(file, text)?;
+    let err = |field: &str, msg: String| source.error(field, msg, overrides);
+
+    let mut doc: toml::Table =
+        toml::from_str(text).map_err(|e| err("", e.message().to_string()))?;
+    let mut params = serde_json::Map::new();
+    for o in overrides {
+        o.apply(&mut doc).map_err(|m| ScenarioError {
+            file: file.to_string(),
+            location: None,
+            field: String::new(),
+            origin: None,
+            message: m,
+        })?;
+        params.insert(
+            o.path.clone(),
+            serde_json::to_value(&o.value).unwrap_or_default(),
+        );
+    }
+
+    let scenario: Scenario = serde_path_to_error::deserialize(type_first(toml::Value::Table(doc)))
+        .map_err(|e| {
+            let mut path = dotted(e.path());
+            // toml appends "in `key`" context lines; the path says it better
+            let message = humanize(e.inner().message().lines().next().unwrap_or("").trim());
+            // point at the unknown key itself when the file has it
+            if let Some(key) = message
+                .strip_prefix("unknown field `")
+                .and_then(|rest| rest.split('`').next())
+            {
+                let candidate = if path.is_empty() {
+                    key.to_string()
+                } else {
+                    format!("{path}.{key}")
+                };
+                if source.has(&candidate) {
+                    path = candidate;
+                }
+            }
+            err(&path, message)
+        })?;
+
+    validate(scenario, source.clone(), overrides.to_vec(), params)
+}
+
+/// Says Rust's type names the way a scenario author thinks of them.
+fn humanize(message: &str) -> String {
+    [
+        ("expected f64", "expected a number"),
+        ("expected u64", "expected a whole number >= 0"),
+        ("expected u32", "expected a whole number >= 0"),
+        ("expected usize", "expected a whole number >= 0"),
+        ("expected a boolean", "expected true or false"),
+    ]
+    .iter()
+    .fold(message.to_string(), |m, (from, to)| m.replace(from, to))
+}
+
+/// Moves every table's `type` key to the front. typetag then reads the rest
+/// of a plugin table straight from the document instead of buffering it, so
+/// errors inside a plugin keep their field path (`boundaries.0.height`).
+fn type_first(value: toml::Value) -> toml::Value {
+    match value {
+        toml::Value::Table(table) => {
+            let mut out = toml::Table::new();
+            let mut rest = Vec::new();
+            for (k, v) in table {
+                if k == "type" {
+                    out.insert(k, type_first(v));
+                } else {
+                    rest.push((k, type_first(v)));
+                }
+            }
+            out.extend(rest);
+            toml::Value::Table(out)
+        }
+        toml::Value::Array(items) => {
+            toml::Value::Array(items.into_iter().map(type_first).collect())
+        }
+        other => other,
+    }
+}
+
+fn dotted(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut parts = Vec::new();
+    for seg in path.iter() {
+        match seg {
+            Segment::Seq { index } => parts.push(index.to_string()),
+            Segment::Map { key } => parts.push(key.clone()),
+            Segment::Enum { variant } => parts.push(variant.clone()),
+            Segment::Unknown => break,
+        }
+    }
+    parts.join(".")
+}
+
+fn validate(
+    scenario: Scenario,
+    source: Source,
+    overrides: Vec<Override>,
+    params: serde_json::Map<String, serde_json::Value>,
+) -> Result<LoadedScenario, ScenarioError> {
+    let located = |e: FieldError| source.error(&e.field, e.message, &overrides);
+    check_scenario(&scenario).map_err(located)?;
+
+    let (dmin, dmax) = scenario
+        .particles
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(lo, hi), g| {
+            (lo.min(g.diameter), hi.max(g.diameter))
+        });
+    let cell = scenario.model.cell_size(dmax);
+    let scene = Scene::new(scenario.boundaries.clone(), dmin, dmax, cell).map_err(located)?;
+
+    let exit = match (&scenario.exit, scene.container().and_then(|c| c.exit)) {
+        (Some(e), _) => ExitRule::from_plugin(e.clone()),
+        (None, Some(y)) => ExitRule::Below(y),
+        (None, None) => ExitRule::Never,
+    };
+    let reinjection: Option<Box<dyn Reinjection>> = match (&scenario.reinjection, &exit) {
+        (Some(r), _) => Some(r.clone()),
+        (None, ExitRule::Never) => None,
+        (None, _) => Some(Box::new(TopWindow::default())),
+    };
+    if let Some(r) = &reinjection {
+        let mut probe = r.clone();
+        probe
+            .setup(&scene)
+            .map_err(|e| located(e.within("reinjection")))?;
+    }
+
+    let model = &scenario.model;
+    let steps = |field: &str, value: f64| {
+        model
+            .steps(value)
+            .map_err(|m| located(FieldError::new(field, m)))
+    };
+    let run = &scenario.run;
+    let warmup = steps("run.warmup", run.warmup)?;
+    let measure = steps("run.measure", run.measure)?;
+    if measure == 0 {
+        return Err(located(FieldError::new(
+            "run.measure",
+            "expected a window of at least one step",
+        )));
+    }
+    let clog_steps = if run.clog_cycles == f64::INFINITY {
+        None
+    } else {
+        Some(steps("run.clog_cycles", run.clog_cycles)?)
+    };
+    let plan = RunPlan {
+        warmup,
+        measure,
+        step_time: model.step_time(),
+        clog_steps,
+        stop_when_clogged: run.stop_when_clogged,
+    };
+    Ok(LoadedScenario {
+        source,
+        overrides,
+        scenario,
+        params,
+        scene: Arc::new(scene),
+        plan,
+        exit,
+        reinjection,
+    })
+}
+
+/// Field checks that need no geometry.
+fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
+    check_name(&s.name)?;
+    if s.particles.is_empty() {
+        return Err(FieldError::new(
+            "particles",
+            "expected at least one [[particles]] group",
+        ));
+    }
+    if s.particles.len() > u16::MAX as usize {
+        return Err(FieldError::new("particles", "too many groups"));
+    }
+    for (i, g) in s.particles.iter().enumerate() {
+        let at = |f: &str| format!("particles.{i}.{f}");
+        if g.count == 0 {
+            return Err(FieldError::new(at("count"), "expected at least 1 particle"));
+        }
+        if g.count > u32::MAX as usize {
+            return Err(FieldError::new(
+                at("count"),
+                "expected fewer than 2^32 particles",
+            ));
+        }
+        discflow_core::error::positive(&at("diameter"), g.diameter)?;
+        if let Some(m) = g.mass {
+            discflow_core::error::positive(&at("mass"), m)?;
+        }
+    }
+    s.placement.validate().map_err(|e| e.within("placement"))?;
+    if s.boundaries.is_empty() {
+        return Err(FieldError::new(
+            "boundaries",
+            "expected at least one [[boundaries]] entry, such as type = \"Hopper\"",
+        ));
+    }
+    s.model.validate().map_err(|e| e.within("model"))?;
+    if let Some(e) = &s.exit {
+        e.validate().map_err(|e| e.within("exit"))?;
+    }
+    if let Some(r) = &s.reinjection {
+        r.validate().map_err(|e| e.within("reinjection"))?;
+    }
+    for (i, o) in s.observers.iter().enumerate() {
+        o.validate()
+            .map_err(|e| e.within(format!("observers.{i}")))?;
+    }
+    if s.run.replicas == 0 {
+        return Err(FieldError::new(
+            "run.replicas",
+            "expected at least 1 replica",
+        ));
+    }
+    if s.run.clog_cycles.is_nan() || s.run.clog_cycles < 0.0 {
+        return Err(FieldError::new(
+            "run.clog_cycles",
+            format!(
+                "expected a number >= 0 (or inf to never mark a run clogged), got {}",
+                s.run.clog_cycles
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Scenario names become folder names: keep them safe.
+fn check_name(name: &str) -> Result<(), FieldError> {
+    let ok = !name.is_empty()
+        && name.len() <= 100
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            "name",
+            format!(
+                "`{name}` cannot name an output folder: use 1 to 100 letters, digits, '-', '_' or '.', not starting with '.'"
+            ),
+        ))
+    }
+}
+
+/// Loads one of the scenarios embedded in the program (see [`crate::embedded`]).
+pub fn load_embedded(name: &str, overrides: &[Override]) -> Result<LoadedScenario, ScenarioError> {
+    match crate::embedded::get(name) {
+        Some(text) => load_text(&format!("<embedded {name}>"), text, overrides),
+        None => Err(ScenarioError {
+            file: format!("<embedded {name}>"),
+            location: None,
+            field: String::new(),
+            origin: None,
+            message: format!(
+                "no embedded scenario of that name; known: {}",
+                crate::embedded::names().join(", ")
+            ),
+        }),
+    }
+}

@@ -1,0 +1,96 @@
+//! Building and running one replica of a loaded scenario.
+
+use std::sync::atomic::AtomicBool;
+
+use discflow_core::engine::Engine;
+use discflow_core::rng::{self, streams};
+use discflow_core::{FieldError, Particles, World};
+
+use crate::load::LoadedScenario;
+use crate::results::ReplicaResult;
+
+/// The particles of a scenario, identities shuffled by `rng`: group `k`'s
+/// diameters and masses, in an order that depends on the seed only.
+pub fn particles(loaded: &LoadedScenario, rng: &mut discflow_core::SimRng) -> Particles {
+    let mut list: Vec<(f64, f64, u16)> = Vec::with_capacity(loaded.particle_count());
+    for (k, g) in loaded.scenario.particles.iter().enumerate() {
+        let mass = g.mass.unwrap_or(g.diameter * g.diameter);
+        list.extend(std::iter::repeat_n((g.diameter, mass, k as u16), g.count));
+    }
+    if loaded.scenario.particles.len() > 1 {
+        rng::shuffle(rng, &mut list);
+    }
+    Particles::new(
+        list.iter().map(|p| p.0).collect(),
+        list.iter().map(|p| p.1).collect(),
+        list.iter().map(|p| p.2).collect(),
+    )
+}
+
+/// The initial world of run `seed`.
+pub fn initial_world(loaded: &LoadedScenario, seed: u64) -> Result<World, FieldError> {
+    let mut prng = rng::stream(seed, streams::PLACEMENT);
+    let particles = particles(loaded, &mut prng);
+    let mut world = World::new(loaded.scene.clone(), particles);
+    loaded.scenario.placement.place(&mut world, &mut prng)?;
+    Ok(world)
+}
+
+/// A ready engine for run `seed`.
+pub fn engine(loaded: &LoadedScenario, seed: u64) -> discflow_core::Result<Engine> {
+    let world = initial_world(loaded, seed)?;
+    let mut reinjection = loaded.reinjection.clone();
+    if let Some(r) = reinjection.as_mut() {
+        r.setup(&loaded.scene)
+            .map_err(|e| e.within("reinjection"))?;
+    }
+    let dynamics = loaded
+        .scenario
+        .model
+        .build(&world, loaded.exit.clone(), reinjection)?;
+    let observers = loaded.scenario.observers.clone();
+    Ok(Engine::new(
+        world,
+        dynamics,
+        rng::stream(seed, streams::DYNAMICS),
+        observers,
+    ))
+}
+
+/// Runs replica `replica` of point `point`.
+pub fn run(
+    loaded: &LoadedScenario,
+    point: u64,
+    replica: u32,
+    progress: &mut dyn FnMut(u64),
+    stop: Option<&AtomicBool>,
+) -> discflow_core::Result<ReplicaResult> {
+    let seed = rng::run_seed(loaded.scenario.seed, point, replica as u64);
+    let mut engine = engine(loaded, seed)?;
+    let outcome = engine.run(&loaded.plan, progress, stop)?;
+    let mut observers = serde_json::Map::new();
+    for (name, value) in outcome.observers.iter() {
+        let mut key = name.clone();
+        let mut k = 2;
+        while observers.contains_key(&key) {
+            key = format!("{name}_{k}");
+            k += 1;
+        }
+        observers.insert(key, value.clone());
+    }
+    Ok(ReplicaResult {
+        scenario: loaded.scenario.name.clone(),
+        point,
+        replica,
+        seed,
+        params: loaded.params.clone(),
+        egress: outcome.egress,
+        cycles: outcome.steps,
+        time: outcome.time,
+        flow_rate: outcome.flow_rate(),
+        clogged: outcome.clogged,
+        longest_gap: outcome.longest_gap,
+        stopped_early: outcome.stopped_early,
+        observers,
+    })
+}

@@ -1,0 +1,138 @@
+//! The scenario file: one system, how to run it, what to measure.
+//!
+//! ```toml
+//! name = "paper-hopper"          # names the output folder results/<name>/
+//! seed = 2026                    # every run's seed derives from it
+//!
+//! [[particles]]                  # one table per group; two groups: bidisperse
+//! count = 2048
+//! diameter = 1.0
+//!
+//! [placement]                    # optional, default RandomSequential
+//! type = "RandomSequential"
+//!
+//! [[boundaries]]                 # the container and the obstacles
+//! type = "Hopper"
+//! height = 83.0
+//! angle = 0.4325
+//!
+//! [model]
+//! type = "MonteCarlo"
+//! proposal = { type = "GaussianTetris", sigma = 0.05, alpha = 0.333 }
+//!
+//! [reinjection]                  # optional, default TopWindow (W = L/2)
+//! type = "TopWindow"
+//!
+//! [run]                          # optional, defaults below
+//! warmup = 20000
+//! measure = 100000
+//! replicas = 1
+//! clog_cycles = 10000
+//!
+//! [[observers]]
+//! type = "FlowRate"
+//! ```
+
+use discflow_core::{Boundary, Exit, Model, Observer, Placement, Reinjection};
+use discflow_models::RandomSequential;
+use serde::{Deserialize, Serialize};
+
+/// A whole scenario file.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name: letters, digits, `-`, `_`, `.`; names the output folder.
+    pub name: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Scenario seed; a run's seed is derived from it, the sweep point and
+    /// the replica.
+    #[serde(default)]
+    pub seed: u64,
+    /// Particle groups.
+    pub particles: Vec<ParticleGroup>,
+    /// Initial state.
+    #[serde(default = "default_placement")]
+    pub placement: Box<dyn Placement>,
+    /// Container and obstacles.
+    pub boundaries: Vec<Box<dyn Boundary>>,
+    /// The dynamics.
+    pub model: Box<dyn Model>,
+    /// Where particles leave; default the container's exit line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exit: Option<Box<dyn Exit>>,
+    /// Where they come back; default TopWindow.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reinjection: Option<Box<dyn Reinjection>>,
+    /// Windows, replicas, clogging.
+    #[serde(default)]
+    pub run: RunSettings,
+    /// Measurements besides the built-in egress count.
+    #[serde(default)]
+    pub observers: Vec<Box<dyn Observer>>,
+}
+
+fn default_placement() -> Box<dyn Placement> {
+    Box::new(RandomSequential::default())
+}
+
+/// `[[particles]]`: `count` discs of one diameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParticleGroup {
+    /// How many.
+    pub count: usize,
+    /// Diameter (units of the reference disc).
+    pub diameter: f64,
+    /// Mass; default proportional to area, `diameter²`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    /// Warm-up, in model time (cycles for Monte Carlo).
+    #[serde(default = "default_warmup")]
+    pub warmup: f64,
+    /// Measurement window, in model time.
+    #[serde(default = "default_measure")]
+    pub measure: f64,
+    /// Independent replicas (different seeds) per point.
+    #[serde(default = "default_replicas")]
+    pub replicas: u32,
+    /// A measured stretch longer than this without egress marks a replica
+    /// clogged (SPEC §2); model time.
+    #[serde(default = "default_clog")]
+    pub clog_cycles: f64,
+    /// Stop a replica as soon as it is clogged.
+    #[serde(default)]
+    pub stop_when_clogged: bool,
+}
+
+fn default_warmup() -> f64 {
+    20_000.0
+}
+fn default_measure() -> f64 {
+    100_000.0
+}
+fn default_replicas() -> u32 {
+    1
+}
+fn default_clog() -> f64 {
+    10_000.0
+}
+
+impl Default for RunSettings {
+    fn default() -> Self {
+        Self {
+            warmup: default_warmup(),
+            measure: default_measure(),
+            replicas: default_replicas(),
+            clog_cycles: default_clog(),
+            stop_when_clogged: false,
+        }
+    }
+}

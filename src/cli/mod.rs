@@ -1,0 +1,185 @@
+//! The command-line interface.
+//!
+//! A program that links its own plugin crates gets the whole `discflow`
+//! command with them:
+//!
+//! ```no_run
+//! // use my_plugins as _;   // links the crate, registering its plugins
+//! fn main() -> std::process::ExitCode {
+//!     discflow::cli::main()
+//! }
+//! ```
+
+mod bench;
+mod check;
+mod example;
+mod plugins;
+mod run;
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+use discflow_scenarios::{LoadedScenario, Override};
+
+/// Discs flowing through hoppers: the Tetris-like model and soft-disc dynamics.
+///
+/// Without a command, runs the embedded quick-start scenario.
+#[derive(Debug, Parser)]
+#[command(name = "discflow", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a scenario (default: the embedded quick start) and write results.
+    Run(RunArgs),
+    /// Validate a scenario without running it.
+    Check(CheckArgs),
+    /// Time the Monte Carlo inner loop: trial moves per second on one thread.
+    Bench(bench::BenchArgs),
+    /// List the plugins a scenario can name, or show one with its fields.
+    Plugins {
+        /// A plugin's type name, e.g. GaussianTetris.
+        name: Option<String>,
+    },
+    /// Print an embedded scenario, to start a new file from.
+    Example {
+        /// Which one (omit to list them).
+        name: Option<String>,
+    },
+}
+
+/// Options shared by the commands that load a scenario.
+#[derive(Debug, Args)]
+struct ScenarioArgs {
+    /// Override a field: PATH=VALUE, VALUE in TOML (repeatable), e.g.
+    /// --set model.proposal.alpha=0.439 --set boundaries.1.height=12.5
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// Replicas per point (same as --set run.replicas=N).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    replicas: Option<u32>,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Scenario file (TOML); default: the embedded quick start.
+    scenario: Option<PathBuf>,
+    #[command(flatten)]
+    common: ScenarioArgs,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Output folder (default: results/<name>/).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// No progress output.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+struct CheckArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    #[command(flatten)]
+    common: ScenarioArgs,
+}
+
+/// Parses the process's arguments, runs the command, reports a failure on
+/// stderr; exit code 0 on success, 2 for bad input, 1 when a run failed.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", e.message);
+            ExitCode::from(e.code)
+        }
+    }
+}
+
+/// Runs a command line (`["discflow", "run", ...]`) in this process.
+pub fn run_args<I, T>(args: I) -> Result<(), Failure>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args).map_err(|e| Failure::input(e.to_string().trim_end()))?;
+    dispatch(cli)
+}
+
+/// A failure to report: message and exit code (2: bad input, 1: run failed).
+#[derive(Debug)]
+pub struct Failure {
+    /// What to print after `error: `.
+    pub message: String,
+    /// The process exit code.
+    pub code: u8,
+}
+
+impl Failure {
+    fn input(message: impl std::fmt::Display) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 2,
+        }
+    }
+    fn run(message: impl std::fmt::Display) -> Self {
+        Self {
+            message: message.to_string(),
+            code: 1,
+        }
+    }
+}
+
+/// Runs the command.
+pub fn dispatch(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        None => run::run(RunArgs {
+            scenario: None,
+            common: ScenarioArgs {
+                set: Vec::new(),
+                replicas: None,
+            },
+            threads: None,
+            out: None,
+            quiet: false,
+        }),
+        Some(Command::Run(a)) => run::run(a),
+        Some(Command::Check(a)) => check::check(a),
+        Some(Command::Bench(a)) => bench::bench(a),
+        Some(Command::Plugins { name }) => plugins::plugins(name.as_deref()),
+        Some(Command::Example { name }) => example::example(name.as_deref()),
+    }
+}
+
+impl ScenarioArgs {
+    fn overrides(&self) -> Result<Vec<Override>, Failure> {
+        let mut list = Vec::new();
+        for s in &self.set {
+            list.push(Override::parse(s).map_err(Failure::input)?);
+        }
+        if let Some(n) = self.replicas {
+            list.push(Override::from_option(
+                format!("--replicas {n}"),
+                "run.replicas",
+                toml::Value::Integer(n as i64),
+            ));
+        }
+        Ok(list)
+    }
+
+    fn load(&self, scenario: Option<&std::path::Path>) -> Result<LoadedScenario, Failure> {
+        let overrides = self.overrides()?;
+        match scenario {
+            Some(path) => discflow_scenarios::load_file(path, &overrides),
+            None => discflow_scenarios::load_embedded("quickstart", &overrides),
+        }
+        .map_err(Failure::input)
+    }
+}

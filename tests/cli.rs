@@ -1,0 +1,225 @@
+//! The `discflow` command as a user runs it: exit codes, exact messages,
+//! output files, determinism across thread counts.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn discflow(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_discflow"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("the binary runs")
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn small() -> String {
+    root()
+        .join("scenarios/snapshot/small-hopper.toml")
+        .display()
+        .to_string()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn quick_start_runs_the_embedded_scenario_and_writes_results() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = discflow(dir.path(), &["--help"]);
+    assert!(out.status.success());
+    let out = discflow(dir.path(), &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("quickstart: flow rate J = "), "{stdout}");
+    assert!(stdout.contains(" ± "), "no error bar: {stdout}");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("results/quickstart/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let point = &summary["points"][0];
+    assert_eq!(point["runs"], 4);
+    let mean = point["flow_rate"]["mean"].as_f64().unwrap();
+    // the paper hopper at alpha = 0.333 with the obstacle at 13.5 flows at ~0.045 per cycle
+    assert!((0.03..0.06).contains(&mean), "J = {mean}");
+    for r in 0..4 {
+        assert!(
+            dir.path()
+                .join(format!("results/quickstart/replicas/p0000-r{r:04}.json"))
+                .exists()
+        );
+    }
+}
+
+#[test]
+fn summary_is_byte_identical_with_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = small();
+    for t in ["1", "2"] {
+        let out = discflow(
+            dir.path(),
+            &["run", &small, "--threads", t, "--out", t, "--quiet"],
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let read = |t: &str, f: &str| std::fs::read(dir.path().join(t).join(f)).unwrap();
+    assert_eq!(read("1", "summary.json"), read("2", "summary.json"));
+    assert_eq!(
+        read("1", "replicas/p0000-r0001.json"),
+        read("2", "replicas/p0000-r0001.json")
+    );
+    assert_eq!(read("1", "scenario.toml"), read("2", "scenario.toml"));
+}
+
+#[test]
+fn set_overrides_fields_and_is_recorded_in_params() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = discflow(
+        dir.path(),
+        &[
+            "run",
+            &small(),
+            "--set",
+            "run.measure=500",
+            "--set",
+            "model.proposal.alpha=0.439",
+            "--set",
+            "boundaries.1.height=7.5",
+            "--replicas",
+            "3",
+            "--out",
+            "o",
+            "--quiet",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o/summary.json")).unwrap())
+            .unwrap();
+    let point = &summary["points"][0];
+    assert_eq!(point["params"]["run.measure"], 500);
+    assert_eq!(point["params"]["model.proposal.alpha"], 0.439);
+    assert_eq!(point["params"]["boundaries.1.height"], 7.5);
+    assert_eq!(point["params"]["run.replicas"], 3);
+    assert_eq!(point["runs"], 3);
+    assert_eq!(point["replicas"][0]["cycles"], 500);
+    let resolved = std::fs::read_to_string(dir.path().join("o/scenario.toml")).unwrap();
+    assert!(resolved.contains("alpha = 0.439"), "{resolved}");
+    assert!(resolved.contains("height = 7.5"), "{resolved}");
+}
+
+#[test]
+fn check_validates_without_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = discflow(dir.path(), &["check", &small()]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.starts_with("ok: "), "{stdout}");
+    assert!(stdout.contains("200 discs placed"), "{stdout}");
+    assert!(!dir.path().join("results").exists(), "check wrote results");
+}
+
+#[test]
+fn bad_command_lines_fail_with_clear_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = small();
+    let cases: Vec<(Vec<&str>, String)> = vec![
+        (
+            vec!["run", &small, "--set", "run.measure"],
+            "error: --set run.measure: expected PATH=VALUE, for example run.measure=50000\n".into(),
+        ),
+        (
+            vec!["run", &small, "--set", "run.measure=[1,"],
+            "error: --set run.measure=[1,: `[1,` is not a TOML value (numbers as 0.5, strings as '\"text\"', lists as [1, 2])\n".into(),
+        ),
+        (
+            vec!["run", &small, "--set", "=5"],
+            "error: --set =5: the path `` has an empty part\n".into(),
+        ),
+        (
+            vec!["check", "no-such-file.toml"],
+            "error: no-such-file.toml: cannot read the scenario file: No such file or directory (os error 2)\n".into(),
+        ),
+        (
+            vec!["run", &small, "--set", "run.replicas=0"],
+            format!("error: {small}: run.replicas: expected at least 1 replica (set by --set run.replicas=0)\n"),
+        ),
+        (
+            vec!["example", "nope"],
+            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper\n".into(),
+        ),
+        (
+            vec!["plugins", "Nope"],
+            "error: no plugin `Nope`; known: ".into(),
+        ),
+    ];
+    for (args, want) in cases {
+        let out = discflow(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        let got = stderr(&out);
+        if want.ends_with('\n') {
+            assert_eq!(got, want, "{args:?}");
+        } else {
+            assert!(got.starts_with(&want), "{args:?}: {got}");
+        }
+    }
+    // clap's own errors: also exit code 2, naming the option
+    for (args, needle) in [
+        (vec!["run", "--threads", "0"], "--threads"),
+        (vec!["run", "--replicas", "x"], "--replicas"),
+        (vec!["fly"], "unrecognized subcommand 'fly'"),
+    ] {
+        let out = discflow(dir.path(), &args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
+fn unwritable_output_folder_fails_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("blocker"), "a file, not a folder").unwrap();
+    let out = discflow(
+        dir.path(),
+        &["run", &small(), "--out", "blocker/out", "--quiet"],
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("error: blocker/out: cannot create the output folder:"),
+        "{err}"
+    );
+}
+
+#[test]
+fn plugins_lists_every_builtin_with_an_example() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = discflow(dir.path(), &["plugins"]);
+    assert!(out.status.success());
+    let list = String::from_utf8_lossy(&out.stdout);
+    for name in [
+        "MonteCarlo",
+        "GaussianTetris",
+        "HardCore",
+        "Hopper",
+        "DiscObstacle",
+        "FlatObstacle",
+        "TopWindow",
+        "BelowLine",
+        "RandomSequential",
+        "FlowRate",
+    ] {
+        assert!(list.contains(name), "{name} missing from:\n{list}");
+    }
+    let out = discflow(dir.path(), &["plugins", "GaussianTetris"]);
+    let shown = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        shown.contains("sigma = 0.05") && shown.contains("[model] proposal"),
+        "{shown}"
+    );
+}

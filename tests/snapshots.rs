@@ -1,0 +1,49 @@
+//! Pinned outputs: the summaries of the small shipped scenarios under
+//! `scenarios/snapshot/`. Any change to the physics, the random streams or
+//! the result format changes them and fails here.
+//!
+//! Review a change with `cargo insta review` (or look at the `.snap.new`
+//! files next to the snapshots) and accept it with
+//! `INSTA_UPDATE=always cargo test --release --test snapshots`.
+
+use discflow::scenarios::{self, ProgressMode, RunOptions, runner};
+
+fn run_files(file: &str) -> (String, String) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/snapshot")
+        .join(file);
+    let loaded = scenarios::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        out: out.path().to_path_buf(),
+        threads: Some(2),
+        progress: ProgressMode::Quiet,
+    };
+    runner::run(&loaded, &opts).unwrap();
+    let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
+    (read("summary.json"), read("replicas/p0000-r0000.json"))
+}
+
+fn summary_of(file: &str) -> String {
+    run_files(file).0
+}
+
+#[test]
+fn small_hopper_replica_file() {
+    insta::assert_snapshot!(run_files("small-hopper.toml").1);
+}
+
+#[test]
+fn small_hopper_summary() {
+    insta::assert_snapshot!(summary_of("small-hopper.toml"));
+}
+
+#[test]
+fn small_flat_obstacle_summary() {
+    insta::assert_snapshot!(summary_of("small-flat.toml"));
+}
+
+#[test]
+fn small_bidisperse_summary() {
+    insta::assert_snapshot!(summary_of("small-bidisperse.toml"));
+}
