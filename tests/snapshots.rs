@@ -6,20 +6,21 @@
 //! files next to the snapshots) and accept it with
 //! `INSTA_UPDATE=always cargo test --release --test snapshots`.
 
-use discflow::scenarios::{self, ProgressMode, RunOptions, runner};
+use discflow::scenarios::{ProgressMode, RunOptions, Study, runner};
 
 fn run_files(file: &str) -> (String, String) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios/snapshot")
         .join(file);
-    let loaded = scenarios::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let study = Study::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
     let out = tempfile::tempdir().unwrap();
     let opts = RunOptions {
         out: out.path().to_path_buf(),
         threads: Some(2),
         progress: ProgressMode::Quiet,
+        shard: None,
     };
-    runner::run(&loaded, &opts).unwrap();
+    runner::run(&study, &opts).unwrap();
     let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
     (read("summary.json"), read("replicas/p0000-r0000.json"))
 }

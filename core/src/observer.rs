@@ -13,7 +13,8 @@ use crate::world::World;
 /// Contract, in order: [`Observer::setup`] once, after the warm-up; then for
 /// every measured step, [`Observer::on_event`] for each of the step's events
 /// and [`Observer::observe`] with the world after the step; finally
-/// [`Observer::finish`], which returns the typed result serialised to JSON.
+/// [`Observer::finish`], which returns the typed result serialised to JSON;
+/// later, [`Observer::merge`] may combine the results of a point's replicas.
 /// Observers read the world; they never change it.
 #[typetag::serde(tag = "type")]
 pub trait Observer: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
@@ -35,6 +36,13 @@ pub trait Observer: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
 
     /// The result, as JSON (a serialised result struct).
     fn finish(&mut self, world: &World, plan: &RunPlan) -> Result<serde_json::Value>;
+
+    /// Combines the results of several replicas of one point (those that
+    /// did not clog) into one, for the summary and the figures; `None` when
+    /// this observer has nothing to combine.
+    fn merge(&self, _results: &[serde_json::Value]) -> Option<serde_json::Value> {
+        None
+    }
 }
 
 dyn_clone::clone_trait_object!(Observer);

@@ -4,9 +4,17 @@
 //! serialisable result written into every replica's JSON file.
 //!
 //! - [`FlowRate`]: egress per unit model time, with block averages to check
-//!   the steady state.
+//!   the steady state;
+//! - [`EgressIntervals`]: time lapses between egress events and their CCDF;
+//! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF.
 
+pub mod egress_intervals;
 pub mod flow_rate;
+pub mod histogram;
+pub mod hit_statistics;
 pub mod stats;
 
+pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
+pub use histogram::{Ccdf, Histogram};
+pub use hit_statistics::{HitStatistics, HitStatisticsResult};

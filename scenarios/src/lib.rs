@@ -14,17 +14,22 @@
 
 pub mod embedded;
 pub mod load;
+pub mod merge;
+pub mod outputs;
+pub mod plot;
 pub mod replica;
 pub mod results;
 pub mod runner;
 pub mod schema;
 pub mod source;
+pub mod study;
 
 pub use load::{LoadedScenario, load_embedded, load_file, load_text};
 pub use results::{ReplicaResult, Summary};
-pub use runner::{ProgressMode, RunError, RunOptions};
+pub use runner::{ProgressMode, RunError, RunOptions, Shard};
 pub use schema::Scenario;
 pub use source::{Override, ScenarioError, Source};
+pub use study::{RunKind, Study};
 
 // Name the plugin crates so that their typetag registrations are linked.
 pub use discflow_boundaries as boundaries;

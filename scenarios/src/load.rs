@@ -68,18 +68,20 @@ pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, 
     load_text(&file, &text, overrides)
 }
 
-/// Loads scenario text; `file` names it in messages.
-pub fn load_text(
+/// Top-level tables that describe a study (several systems) rather than
+/// one system; see [`crate::study`].
+pub const STUDY_TABLES: [&str; 4] = ["sweep", "normalize", "companions", "plot"];
+
+/// Parses scenario text and applies the overrides: the document, and the
+/// source map for messages.
+pub fn parse_document(
     file: &str,
     text: &str,
     overrides: &[Override],
-) -> Result<LoadedScenario, ScenarioError> {
+) -> Result<(Source, toml::Table), ScenarioError> {
     let source = Source::new(file, text)?;
-    let err = |field: &str, msg: String| source.error(field, msg, overrides);
-
     let mut doc: toml::Table =
-        toml::from_str(text).map_err(|e| err("", e.message().to_string()))?;
-    let mut params = serde_json::Map::new();
+        toml::from_str(text).map_err(|e| source.error_at("", e.message().to_string()))?;
     for o in overrides {
         o.apply(&mut doc).map_err(|m| ScenarioError {
             file: file.to_string(),
@@ -88,12 +90,48 @@ pub fn load_text(
             origin: None,
             message: m,
         })?;
-        params.insert(
-            o.path.clone(),
-            serde_json::to_value(&o.value).unwrap_or_default(),
-        );
     }
+    Ok((source, doc))
+}
 
+/// The `params` of a set of overrides: path → value.
+pub fn params_of(overrides: &[Override]) -> serde_json::Map<String, serde_json::Value> {
+    overrides
+        .iter()
+        .map(|o| {
+            (
+                o.path.clone(),
+                serde_json::to_value(&o.value).unwrap_or_default(),
+            )
+        })
+        .collect()
+}
+
+/// Loads scenario text as one system; `file` names it in messages. The
+/// study tables (`[sweep]`, `[normalize]`, ...) are ignored here: this is
+/// the base system they vary. Load a study with [`crate::study::Study::load_text`].
+pub fn load_text(
+    file: &str,
+    text: &str,
+    overrides: &[Override],
+) -> Result<LoadedScenario, ScenarioError> {
+    let (source, mut doc) = parse_document(file, text, overrides)?;
+    for t in STUDY_TABLES {
+        doc.remove(t);
+    }
+    load_doc(&source, doc, overrides, params_of(overrides))
+}
+
+/// Loads one system from a document that already carries its overrides.
+/// `origins` are the overrides (command line, sweep values) that errors may
+/// be blamed on; `params` are recorded in the results.
+pub fn load_doc(
+    source: &Source,
+    doc: toml::Table,
+    origins: &[Override],
+    params: serde_json::Map<String, serde_json::Value>,
+) -> Result<LoadedScenario, ScenarioError> {
+    let err = |field: &str, msg: String| source.error(field, msg, origins);
     let scenario: Scenario = serde_path_to_error::deserialize(type_first(toml::Value::Table(doc)))
         .map_err(|e| {
             let mut path = dotted(e.path());
@@ -116,7 +154,7 @@ pub fn load_text(
             err(&path, message)
         })?;
 
-    validate(scenario, source.clone(), overrides.to_vec(), params)
+    validate(scenario, source.clone(), origins.to_vec(), params)
 }
 
 /// Says Rust's type names the way a scenario author thinks of them.

@@ -57,15 +57,15 @@ pub fn engine(loaded: &LoadedScenario, seed: u64) -> discflow_core::Result<Engin
     ))
 }
 
-/// Runs replica `replica` of point `point`.
+/// Runs one replica of a run set: `stem` names the set, `seed` is the run's seed.
 pub fn run(
     loaded: &LoadedScenario,
-    point: u64,
+    stem: &str,
     replica: u32,
+    seed: u64,
     progress: &mut dyn FnMut(u64),
     stop: Option<&AtomicBool>,
 ) -> discflow_core::Result<ReplicaResult> {
-    let seed = rng::run_seed(loaded.scenario.seed, point, replica as u64);
     let mut engine = engine(loaded, seed)?;
     let outcome = engine.run(&loaded.plan, progress, stop)?;
     let mut observers = serde_json::Map::new();
@@ -80,7 +80,7 @@ pub fn run(
     }
     Ok(ReplicaResult {
         scenario: loaded.scenario.name.clone(),
-        point,
+        run: stem.to_string(),
         replica,
         seed,
         params: loaded.params.clone(),

@@ -1,29 +1,32 @@
-//! Result files: one JSON per replica, `summary.json` per run.
+//! Result files: one JSON per replica, `summary.json` per study.
 //!
-//! Nothing in them depends on the thread count or the machine: the same
-//! inputs give the same bytes.
+//! Nothing in them depends on the thread count, the shard layout or the
+//! machine: the same inputs give the same bytes.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use discflow_observers::stats::mean_stderr;
 use serde::{Deserialize, Serialize};
 
+use crate::study::{RunSet, Study, Task};
+
 /// Parameters of a point: overridden or swept paths and their values.
 pub type Params = serde_json::Map<String, serde_json::Value>;
 
-/// What one replica measured (`replicas/p0000-r0000.json`).
+/// What one replica measured (`replicas/<run>-r0000.json`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReplicaResult {
     /// Scenario name.
     pub scenario: String,
-    /// Sweep point index.
-    pub point: u64,
-    /// Replica index within the point.
+    /// The run set: `p0003` (a point), `p0003-cut` (its companion), `ref0001`.
+    pub run: String,
+    /// Replica index within the run set.
     pub replica: u32,
-    /// The run's seed (derived from scenario seed, point, replica).
+    /// The run's seed (derived from scenario seed, run set, replica).
     pub seed: u64,
-    /// The point's parameters.
+    /// The run set's parameters.
     pub params: Params,
     /// Particles that left during the measurement window.
     pub egress: u64,
@@ -71,10 +74,38 @@ pub struct MeanErr {
     pub stderr: Option<f64>,
 }
 
-/// One point of a run.
+impl MeanErr {
+    /// The ratio `self / reference`, its error propagated from both:
+    /// `R = J/J_o`, `σ_R = |R| sqrt((σ_J/J)² + (σ_o/J_o)²)`. The stderr is
+    /// `null` unless both have one.
+    pub fn ratio(&self, reference: &MeanErr) -> MeanErr {
+        match (self.mean, reference.mean) {
+            (Some(j), Some(o)) if o != 0.0 => {
+                let r = j / o;
+                let stderr = match (self.stderr, reference.stderr) {
+                    (Some(sj), Some(so)) if j != 0.0 => {
+                        Some(r.abs() * ((sj / j).powi(2) + (so / o).powi(2)).sqrt())
+                    }
+                    (Some(sj), Some(_)) => Some(sj / o),
+                    _ => None,
+                };
+                MeanErr {
+                    mean: Some(r),
+                    stderr,
+                }
+            }
+            _ => MeanErr {
+                mean: None,
+                stderr: None,
+            },
+        }
+    }
+}
+
+/// The replicas of one run set, summarised.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct PointSummary {
-    /// Overridden or swept paths and values.
+pub struct RunSummary {
+    /// Its parameters.
     pub params: Params,
     /// Replicas run.
     pub runs: u32,
@@ -82,6 +113,57 @@ pub struct PointSummary {
     pub clogged: u32,
     /// Flow rate over the replicas that did not clog.
     pub flow_rate: MeanErr,
+    /// Observers' results combined over the replicas that did not clog.
+    #[serde(default, skip_serializing_if = "serde_json::Map::is_empty")]
+    pub observers: serde_json::Map<String, serde_json::Value>,
+    /// Every replica.
+    pub replicas: Vec<ReplicaBrief>,
+}
+
+/// A companion of a point (`[[companions]]`), summarised.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompanionSummary {
+    /// Its label in figures.
+    pub label: String,
+    /// Replicas run.
+    pub runs: u32,
+    /// Replicas clogged.
+    pub clogged: u32,
+    /// Flow rate over the replicas that did not clog.
+    pub flow_rate: MeanErr,
+    /// `flow_rate / J_o`, with `[normalize]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalized: Option<MeanErr>,
+    /// Observers' results combined.
+    #[serde(default, skip_serializing_if = "serde_json::Map::is_empty")]
+    pub observers: serde_json::Map<String, serde_json::Value>,
+    /// Every replica.
+    pub replicas: Vec<ReplicaBrief>,
+}
+
+/// One sweep point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointSummary {
+    /// Overridden and swept paths and values.
+    pub params: Params,
+    /// Replicas run.
+    pub runs: u32,
+    /// Replicas clogged, left out of the averages.
+    pub clogged: u32,
+    /// Flow rate over the replicas that did not clog.
+    pub flow_rate: MeanErr,
+    /// `flow_rate / J_o` with `[normalize]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub normalized: Option<MeanErr>,
+    /// Index of its reference in `references`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<usize>,
+    /// Its companions, by name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub companions: BTreeMap<String, CompanionSummary>,
+    /// Observers' results combined over the replicas that did not clog.
+    #[serde(default, skip_serializing_if = "serde_json::Map::is_empty")]
+    pub observers: serde_json::Map<String, serde_json::Value>,
     /// Every replica.
     pub replicas: Vec<ReplicaBrief>,
 }
@@ -93,44 +175,115 @@ pub struct Summary {
     pub scenario: String,
     /// What the flow rate is per ("cycle" or "time unit").
     pub time_unit: String,
+    /// Swept paths, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sweep: Vec<String>,
     /// Every point.
     pub points: Vec<PointSummary>,
+    /// The normalisation references (`J_o`), with `[normalize]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub references: Vec<RunSummary>,
 }
 
-impl PointSummary {
-    /// Summarises the replicas of one point (in replica order).
-    pub fn from_replicas(params: Params, replicas: &[ReplicaResult]) -> Self {
-        let flowing: Vec<f64> = replicas
+/// Results of a study's tasks, by task.
+pub type Results = BTreeMap<Task, ReplicaResult>;
+
+fn summarise_set(set: &RunSet, run: usize, results: &Results) -> RunSummary {
+    let replicas: Vec<&ReplicaResult> = (0..set.replicas)
+        .filter_map(|r| results.get(&Task { run, replica: r }))
+        .collect();
+    let flowing: Vec<&ReplicaResult> = replicas.iter().copied().filter(|r| !r.clogged).collect();
+    let (mean, stderr) = mean_stderr(&flowing.iter().map(|r| r.flow_rate).collect::<Vec<_>>());
+    let mut observers = serde_json::Map::new();
+    for o in &set.loaded.scenario.observers {
+        let name = o.typetag_name();
+        let values: Vec<serde_json::Value> = flowing
             .iter()
-            .filter(|r| !r.clogged)
-            .map(|r| r.flow_rate)
+            .filter_map(|r| r.observers.get(name).cloned())
             .collect();
-        let (mean, stderr) = mean_stderr(&flowing);
-        PointSummary {
-            params,
-            runs: replicas.len() as u32,
-            clogged: replicas.iter().filter(|r| r.clogged).count() as u32,
-            flow_rate: MeanErr { mean, stderr },
-            replicas: replicas
-                .iter()
-                .map(|r| ReplicaBrief {
-                    replica: r.replica,
-                    seed: r.seed,
-                    egress: r.egress,
-                    cycles: r.cycles,
-                    flow_rate: r.flow_rate,
-                    clogged: r.clogged,
-                    longest_gap: r.longest_gap,
-                })
-                .collect(),
+        if let Some(m) = o.merge(&values) {
+            observers.insert(name.to_string(), m);
         }
+    }
+    RunSummary {
+        params: set.loaded.params.clone(),
+        runs: replicas.len() as u32,
+        clogged: replicas.iter().filter(|r| r.clogged).count() as u32,
+        flow_rate: MeanErr { mean, stderr },
+        observers,
+        replicas: replicas
+            .iter()
+            .map(|r| ReplicaBrief {
+                replica: r.replica,
+                seed: r.seed,
+                egress: r.egress,
+                cycles: r.cycles,
+                flow_rate: r.flow_rate,
+                clogged: r.clogged,
+                longest_gap: r.longest_gap,
+            })
+            .collect(),
     }
 }
 
-/// Where replica `(point, replica)` is written inside an output folder.
-pub fn replica_path(out: &Path, point: u64, replica: u32) -> PathBuf {
+/// Summarises a study from its replicas' results.
+pub fn summarise(study: &Study, results: &Results) -> Summary {
+    let references: Vec<RunSummary> = study
+        .references
+        .iter()
+        .map(|&run| summarise_set(&study.runs[run], run, results))
+        .collect();
+    let points = study
+        .points
+        .iter()
+        .map(|p| {
+            let main = summarise_set(&study.runs[p.run], p.run, results);
+            let reference = p.reference.map(|k| &references[k]);
+            let normalized = reference.map(|r| main.flow_rate.ratio(&r.flow_rate));
+            let companions = p
+                .companions
+                .iter()
+                .zip(&study.companions)
+                .map(|(&run, spec)| {
+                    let c = summarise_set(&study.runs[run], run, results);
+                    let summary = CompanionSummary {
+                        label: spec.label().to_string(),
+                        runs: c.runs,
+                        clogged: c.clogged,
+                        normalized: reference.map(|r| c.flow_rate.ratio(&r.flow_rate)),
+                        flow_rate: c.flow_rate,
+                        observers: c.observers,
+                        replicas: c.replicas,
+                    };
+                    (spec.name.clone(), summary)
+                })
+                .collect();
+            PointSummary {
+                params: main.params,
+                runs: main.runs,
+                clogged: main.clogged,
+                flow_rate: main.flow_rate,
+                normalized,
+                reference: p.reference,
+                companions,
+                observers: main.observers,
+                replicas: main.replicas,
+            }
+        })
+        .collect();
+    Summary {
+        scenario: study.name.clone(),
+        time_unit: study.runs[0].loaded.scenario.model.time_unit().to_string(),
+        sweep: study.sweep.iter().map(|s| s.0.clone()).collect(),
+        points,
+        references,
+    }
+}
+
+/// Where a replica is written inside an output folder.
+pub fn replica_path(out: &Path, stem: &str, replica: u32) -> PathBuf {
     out.join("replicas")
-        .join(format!("p{point:04}-r{replica:04}.json"))
+        .join(format!("{stem}-r{replica:04}.json"))
 }
 
 /// Pretty JSON with a final newline.
@@ -143,7 +296,7 @@ pub fn to_json<T: Serialize>(value: &T) -> String {
 /// Writes `contents` to `path` atomically: a temporary file in the same
 /// folder, flushed, then renamed over the target, so a reader never sees a
 /// partial file.
-pub fn write_atomic(path: &Path, contents: &str) -> std::io::Result<()> {
+pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     let name = path
@@ -153,8 +306,53 @@ pub fn write_atomic(path: &Path, contents: &str) -> std::io::Result<()> {
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(contents.as_bytes())?;
+        f.write_all(contents)?;
         f.sync_all()?;
     }
     std::fs::rename(&tmp, path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ratio_propagates_both_errors() {
+        // J = 0.05 ± 0.001, J_o = 0.04 ± 0.002: R = 1.25,
+        // σ_R = 1.25 * sqrt((0.001/0.05)² + (0.002/0.04)²) = 1.25 * sqrt(0.0004 + 0.0025)
+        let j = MeanErr {
+            mean: Some(0.05),
+            stderr: Some(0.001),
+        };
+        let o = MeanErr {
+            mean: Some(0.04),
+            stderr: Some(0.002),
+        };
+        let r = j.ratio(&o);
+        assert!((r.mean.unwrap() - 1.25).abs() < 1e-15);
+        assert!((r.stderr.unwrap() - 1.25 * 0.0029f64.sqrt()).abs() < 1e-15);
+        let one = MeanErr {
+            mean: Some(0.05),
+            stderr: None,
+        };
+        assert_eq!(
+            one.ratio(&o),
+            MeanErr {
+                mean: Some(1.25),
+                stderr: None
+            }
+        );
+        let none = MeanErr {
+            mean: None,
+            stderr: None,
+        };
+        assert_eq!(j.ratio(&none), none);
+        assert_eq!(
+            j.ratio(&MeanErr {
+                mean: Some(0.0),
+                stderr: Some(0.0)
+            }),
+            none
+        );
+    }
 }

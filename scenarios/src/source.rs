@@ -98,22 +98,27 @@ impl Source {
         message: impl Into<String>,
         overrides: &[Override],
     ) -> ScenarioError {
-        let origin = overrides
-            .iter()
-            .rev()
-            .find(|o| field == o.path || field.starts_with(&format!("{}.", o.path)))
-            .map(|o| o.origin.clone());
+        let by = overrides.iter().rev().find(|o| {
+            // the override set this field, a table above it, or a part of it
+            field == o.path
+                || field.starts_with(&format!("{}.", o.path))
+                || (!field.is_empty() && o.path.starts_with(&format!("{field}.")))
+        });
         ScenarioError {
             file: self.file.clone(),
-            location: if origin.is_some() {
-                None
-            } else {
-                self.locate(field)
+            location: match by {
+                Some(o) => o.location,
+                None => self.locate(field),
             },
+            origin: by.map(|o| o.origin.clone()),
             field: field.to_string(),
-            origin,
             message: message.into(),
         }
+    }
+
+    /// A located error about a field of the file itself (no override).
+    pub fn error_at(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        self.error(field, message, &[])
     }
 }
 
@@ -167,6 +172,9 @@ pub struct Override {
     pub path: String,
     /// The value, parsed as TOML.
     pub value: toml::Value,
+    /// Where the value is written in the file, when it comes from the file
+    /// itself (a `[sweep]` entry).
+    pub location: Option<(usize, usize)>,
 }
 
 impl Override {
@@ -179,7 +187,7 @@ impl Override {
             ));
         };
         let path = path.trim();
-        if path.is_empty() || path.split('.').any(|s| s.trim().is_empty()) {
+        if path.is_empty() {
             return Err(format!("--set {arg}: the path `{path}` has an empty part"));
         }
         let raw = raw.trim();
@@ -196,10 +204,14 @@ impl Override {
                 ));
             }
         };
+        if let Err(m) = split_path(path) {
+            return Err(format!("--set {arg}: {m}"));
+        }
         Ok(Self {
             origin: format!("--set {arg}"),
             path: path.to_string(),
             value,
+            location: None,
         })
     }
 
@@ -209,7 +221,21 @@ impl Override {
             origin: origin.into(),
             path: path.to_string(),
             value,
+            location: None,
         }
+    }
+
+    /// `PATH=VALUE` with the value in TOML, as `Override::parse` reads it.
+    pub fn to_arg(&self) -> String {
+        let mut t = toml::Table::new();
+        t.insert("v".into(), self.value.clone());
+        let text = toml::to_string(&t).unwrap_or_default();
+        let value = text
+            .trim()
+            .strip_prefix("v = ")
+            .unwrap_or(text.trim())
+            .to_string();
+        format!("{}={value}", self.path)
     }
 
     /// Writes the value into `doc`, creating missing tables on the way.
@@ -226,7 +252,8 @@ fn is_bare_word(s: &str) -> bool {
 
 /// Sets `path` (dotted; numbers index arrays) in `doc` to `value`.
 pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
-    let parts: Vec<&str> = path.split('.').map(str::trim).collect();
+    let parts = split_path(path)?;
+    let parts: Vec<&str> = parts.iter().map(String::as_str).collect();
     let mut node = TableOrValue::Table(doc);
     for (k, part) in parts.iter().enumerate() {
         let last = k + 1 == parts.len();
@@ -286,6 +313,83 @@ pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result
     Ok(())
 }
 
+/// Splits a dotted path into keys; a key in double quotes may contain dots
+/// (`sweep."model.proposal.alpha"`).
+pub fn split_path(path: &str) -> Result<Vec<String>, String> {
+    let mut parts = Vec::new();
+    let mut current = String::new();
+    let mut quoted = false;
+    for c in path.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '.' if !quoted => parts.push(std::mem::take(&mut current)),
+            c => current.push(c),
+        }
+    }
+    if quoted {
+        return Err(format!("the path `{path}` has an unclosed quote"));
+    }
+    parts.push(current);
+    let parts: Vec<String> = parts.into_iter().map(|p| p.trim().to_string()).collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("the path `{path}` has an empty part"));
+    }
+    Ok(parts)
+}
+
+/// Removes the entry at `path` (an array element or a table key).
+pub fn remove_path(doc: &mut toml::Table, path: &str) -> Result<(), String> {
+    let parts = split_path(path)?;
+    let (last, parents) = parts.split_last().ok_or("empty path")?;
+    let mut node: &mut toml::Value = doc
+        .get_mut(&parts[0])
+        .ok_or_else(|| format!("there is no `{}`", parts[0]))?;
+    if parents.is_empty() {
+        doc.remove(last);
+        return Ok(());
+    }
+    for (k, part) in parents.iter().enumerate().skip(1) {
+        let here = parts[..k].join(".");
+        node = match node {
+            toml::Value::Table(t) => t
+                .get_mut(part.as_str())
+                .ok_or_else(|| format!("`{here}` has no `{part}`"))?,
+            toml::Value::Array(a) => {
+                let i: usize = part
+                    .parse()
+                    .map_err(|_| format!("`{here}` is a list: expected an index, got `{part}`"))?;
+                let len = a.len();
+                a.get_mut(i).ok_or_else(|| {
+                    format!("`{here}` has {len} entries: index {i} is out of range")
+                })?
+            }
+            _ => return Err(format!("`{here}` is not a table or list")),
+        };
+    }
+    let here = parents.join(".");
+    match node {
+        toml::Value::Table(t) => t
+            .remove(last.as_str())
+            .map(|_| ())
+            .ok_or_else(|| format!("`{here}` has no `{last}`")),
+        toml::Value::Array(a) => {
+            let i: usize = last
+                .parse()
+                .map_err(|_| format!("`{here}` is a list: expected an index, got `{last}`"))?;
+            if i < a.len() {
+                a.remove(i);
+                Ok(())
+            } else {
+                Err(format!(
+                    "`{here}` has {} entries: index {i} is out of range",
+                    a.len()
+                ))
+            }
+        }
+        _ => Err(format!("`{here}` is not a table or list")),
+    }
+}
+
 enum TableOrValue<'a> {
     Table(&'a mut toml::Table),
     Value(&'a mut toml::Value),
@@ -343,6 +447,22 @@ mod tests {
                 .apply(&mut doc)
                 .unwrap_err(),
             "--set run.measure.x=1: `run.measure` is an integer, not a table or list"
+        );
+        Override::parse(r#"sweep."m.alpha"=[1, 2]"#)
+            .unwrap()
+            .apply(&mut doc)
+            .unwrap();
+        assert_eq!(doc["sweep"]["m.alpha"].as_array().map(|a| a.len()), Some(2));
+        remove_path(&mut doc, "b.0").unwrap();
+        assert_eq!(doc["b"].as_array().unwrap().len(), 1);
+        assert_eq!(
+            remove_path(&mut doc, "b.3").unwrap_err(),
+            "`b` has 1 entries: index 3 is out of range"
+        );
+        assert_eq!(Override::parse("x=1").unwrap().to_arg(), "x=1");
+        assert_eq!(
+            Override::parse("run.name=\"a b\"").unwrap().to_arg(),
+            "run.name=\"a b\""
         );
         assert!(Override::parse("run.measure").is_err());
         assert!(Override::parse("run.measure=[1,").is_err());

@@ -24,12 +24,9 @@ pub(super) struct BenchArgs {
 }
 
 pub(super) fn bench(args: BenchArgs) -> Result<(), Failure> {
-    let overrides = args.common.overrides()?;
-    let loaded = match &args.scenario {
-        Some(p) => discflow_scenarios::load_file(p, &overrides),
-        None => discflow_scenarios::load_embedded("bench-tetris-hopper", &overrides),
-    }
-    .map_err(Failure::input)?;
+    let loaded = args
+        .common
+        .system(args.scenario.as_deref(), "bench-tetris-hopper")?;
     let cycles = args.cycles.unwrap_or(loaded.plan.measure);
     let seed = run_seed(loaded.scenario.seed, 0, 0);
     let mut engine = replica::engine(&loaded, seed)

@@ -1,33 +1,39 @@
-//! `discflow check`: validate a scenario and try its initial placement.
+//! `discflow check`: validate a scenario (every point of its sweep) and try
+//! the initial placement of each run set's first replica.
 
-use discflow_core::rng::run_seed;
 use discflow_scenarios::replica;
 
 use super::{CheckArgs, Failure};
 
 pub(super) fn check(args: CheckArgs) -> Result<(), Failure> {
-    let loaded = args.common.load(Some(&args.scenario))?;
-    let seed = run_seed(loaded.scenario.seed, 0, 0);
-    let world = replica::initial_world(&loaded, seed)
-        .map_err(|e| Failure::input(loaded.source.error(&e.field, e.message, &loaded.overrides)))?;
-    let area: f64 = world
-        .particles()
-        .diameter
-        .iter()
-        .map(|d| std::f64::consts::FRAC_PI_4 * d * d)
-        .sum();
-    let s = &loaded.scenario;
+    let study = args.common.study(Some(&args.scenario))?;
+    let mut discs = 0;
+    for (k, set) in study.runs.iter().enumerate() {
+        let seed = study.seed(discflow_scenarios::study::Task { run: k, replica: 0 });
+        let world = replica::initial_world(&set.loaded, seed).map_err(|e| {
+            Failure::input(set.loaded.source.error(
+                &e.field,
+                format!("{} ({})", e.message, set.stem),
+                &set.loaded.overrides,
+            ))
+        })?;
+        discs = discs.max(world.len());
+    }
+    let replicas = study.tasks().len();
+    let first = &study.runs[0].loaded.scenario;
     println!(
-        "ok: {} ({}): {} discs placed for replica 0 (disc area {:.1} d²), {} replica{} × ({} + {}) {}s",
-        loaded.source.file,
-        s.name,
-        world.len(),
-        area,
-        s.run.replicas,
-        if s.run.replicas == 1 { "" } else { "s" },
-        s.run.warmup,
-        s.run.measure,
-        s.model.time_unit()
+        "ok: {} ({}): {} point{}, {} run set{}, {} replica{}; up to {discs} discs placed for each run set's first replica; windows ({} + {}) {}s",
+        study.source.file,
+        study.name,
+        study.points.len(),
+        if study.points.len() == 1 { "" } else { "s" },
+        study.runs.len(),
+        if study.runs.len() == 1 { "" } else { "s" },
+        replicas,
+        if replicas == 1 { "" } else { "s" },
+        first.run.warmup,
+        first.run.measure,
+        first.model.time_unit()
     );
     Ok(())
 }

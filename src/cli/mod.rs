@@ -13,15 +13,17 @@
 mod bench;
 mod check;
 mod example;
+mod merge;
 mod plugins;
 mod run;
+mod snapshot;
 
 use std::ffi::OsString;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
-use discflow_scenarios::{LoadedScenario, Override};
+use discflow_scenarios::{LoadedScenario, Override, Study};
 
 /// Discs flowing through hoppers: the Tetris-like model and soft-disc dynamics.
 ///
@@ -51,6 +53,15 @@ enum Command {
         /// Which one (omit to list them).
         name: Option<String>,
     },
+    /// Combine the output folders of a sharded run into one.
+    Merge(merge::MergeArgs),
+    /// Redraw the figures of a finished output folder.
+    Plot {
+        /// The output folder.
+        dir: PathBuf,
+    },
+    /// Draw a hopper with its discs coloured by n_hit / n_no_hit (paper Fig. 1b).
+    Snapshot(snapshot::SnapshotArgs),
 }
 
 /// Options shared by the commands that load a scenario.
@@ -80,6 +91,10 @@ struct RunArgs {
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
+    /// Run only shard I of N (0 <= I < N) of the study's replicas, for
+    /// batch array jobs; combine the shards with `discflow merge`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -149,12 +164,16 @@ pub fn dispatch(cli: Cli) -> Result<(), Failure> {
             threads: None,
             out: None,
             quiet: false,
+            shard: None,
         }),
         Some(Command::Run(a)) => run::run(a),
         Some(Command::Check(a)) => check::check(a),
         Some(Command::Bench(a)) => bench::bench(a),
         Some(Command::Plugins { name }) => plugins::plugins(name.as_deref()),
         Some(Command::Example { name }) => example::example(name.as_deref()),
+        Some(Command::Merge(a)) => merge::merge(a),
+        Some(Command::Plot { dir }) => merge::plot(&dir),
+        Some(Command::Snapshot(a)) => snapshot::snapshot(a),
     }
 }
 
@@ -174,11 +193,31 @@ impl ScenarioArgs {
         Ok(list)
     }
 
-    fn load(&self, scenario: Option<&std::path::Path>) -> Result<LoadedScenario, Failure> {
+    /// The study in `scenario` (default: the embedded quick start).
+    fn study(&self, scenario: Option<&std::path::Path>) -> Result<Study, Failure> {
+        let overrides = self.overrides()?;
+        match scenario {
+            Some(path) => Study::load_file(path, &overrides),
+            None => {
+                let name = "quickstart";
+                let text = discflow_scenarios::embedded::get(name).unwrap_or_default();
+                Study::load_text(&format!("<embedded {name}>"), text, &overrides)
+            }
+        }
+        .map_err(Failure::input)
+    }
+
+    /// The base system of `scenario` or of an embedded scenario (its sweep,
+    /// if any, left out).
+    fn system(
+        &self,
+        scenario: Option<&std::path::Path>,
+        embedded: &str,
+    ) -> Result<LoadedScenario, Failure> {
         let overrides = self.overrides()?;
         match scenario {
             Some(path) => discflow_scenarios::load_file(path, &overrides),
-            None => discflow_scenarios::load_embedded("quickstart", &overrides),
+            None => discflow_scenarios::load_embedded(embedded, &overrides),
         }
         .map_err(Failure::input)
     }

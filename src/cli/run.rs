@@ -2,35 +2,63 @@
 
 use std::path::PathBuf;
 
-use discflow_scenarios::{ProgressMode, RunError, RunOptions, runner};
+use discflow_scenarios::results::{MeanErr, Summary};
+use discflow_scenarios::{ProgressMode, RunError, RunOptions, Shard, Study, runner};
 
 use super::{Failure, RunArgs};
 
 pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
-    let loaded = args.common.load(args.scenario.as_deref())?;
-    let s = &loaded.scenario;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()
+        .map_err(Failure::input)?;
+    let study = args.common.study(args.scenario.as_deref())?;
     let out = args
         .out
         .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&s.name));
+        .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
     let threads = args.threads.map(|t| t as usize);
-    let unit = s.model.time_unit();
+    let first = &study.runs[0].loaded;
+    let unit = first.scenario.model.time_unit();
+    let tasks = study.tasks();
+    let mine = shard.map_or(tasks.len(), |s| {
+        (0..tasks.len()).filter(|k| s.owns(*k)).count()
+    });
     if !args.quiet {
+        let workers =
+            threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+        let what = if study.is_single() {
+            format!(
+                "{} discs, {} replica{} × ({} + {}) {unit}s",
+                first.particle_count(),
+                mine,
+                plural(mine),
+                first.scenario.run.warmup,
+                first.scenario.run.measure
+            )
+        } else {
+            format!(
+                "{} point{}, {} run set{}, {} replica{}{}",
+                study.points.len(),
+                plural(study.points.len()),
+                study.runs.len(),
+                plural(study.runs.len()),
+                mine,
+                plural(mine),
+                shard.map_or(String::new(), |s| format!(
+                    " (shard {}/{} of {})",
+                    s.index,
+                    s.count,
+                    tasks.len()
+                ))
+            )
+        };
         eprintln!(
-            "discflow: {} — {} discs, {} replica{} × ({} + {}) {}s, {} thread{} → {}",
-            s.name,
-            loaded.particle_count(),
-            s.run.replicas,
-            if s.run.replicas == 1 { "" } else { "s" },
-            s.run.warmup,
-            s.run.measure,
-            unit,
-            threads.unwrap_or_else(rayon_threads),
-            if threads.unwrap_or_else(rayon_threads) == 1 {
-                ""
-            } else {
-                "s"
-            },
+            "discflow: {} — {what}, {workers} thread{} → {}",
+            study.name,
+            plural(workers),
             out.display()
         );
     }
@@ -42,26 +70,116 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         } else {
             ProgressMode::Auto
         },
+        shard,
     };
-    let summary = runner::run(&loaded, &opts).map_err(|e| match e {
+    let summary = runner::run(&study, &opts).map_err(|e| match e {
         RunError::Scenario(_) => Failure::input(e),
         other => Failure::run(other),
     })?;
-    for p in &summary.points {
-        let rate = match (p.flow_rate.mean, p.flow_rate.stderr) {
-            (Some(m), Some(e)) => format!("{m:.5} ± {e:.5}"),
-            (Some(m), None) => format!("{m:.5} (one replica: no error bar)"),
-            _ => "undefined (every replica clogged)".to_string(),
-        };
-        println!(
-            "{}: flow rate J = {rate} per {unit} ({} replicas, {} clogged)",
-            s.name, p.runs, p.clogged
-        );
+    match summary {
+        Some(summary) => {
+            print_summary(&study, &summary);
+            println!("results: {}", out.join("summary.json").display());
+        }
+        None => println!(
+            "shard done: {mine} replicas in {}; combine all shards with `discflow merge DIR... --out DIR`",
+            out.display()
+        ),
     }
-    println!("results: {}", out.join("summary.json").display());
     Ok(())
 }
 
-fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
+fn plural(n: usize) -> &'static str {
+    if n == 1 { "" } else { "s" }
+}
+
+fn show(m: &MeanErr, digits: usize) -> String {
+    match (m.mean, m.stderr) {
+        (Some(v), Some(e)) => format!("{v:.digits$} ± {e:.digits$}"),
+        (Some(v), None) => format!("{v:.digits$} (no error bar: one replica)"),
+        _ => "undefined (every replica clogged)".to_string(),
+    }
+}
+
+/// Prints a study's results: one line for a single system, a table for a sweep.
+pub(super) fn print_summary(study: &Study, summary: &Summary) {
+    let unit = &summary.time_unit;
+    if study.is_single() {
+        let p = &summary.points[0];
+        println!(
+            "{}: flow rate J = {} per {unit} ({} replicas, {} clogged)",
+            summary.scenario,
+            show(&p.flow_rate, 5),
+            p.runs,
+            p.clogged
+        );
+        return;
+    }
+    let mut header: Vec<String> = summary.sweep.clone();
+    header.push(format!("J (per {unit})"));
+    header.push("clogged".into());
+    if study.normalize.is_some() {
+        header.push("J/J_o".into());
+    }
+    for c in &study.companions {
+        header.push(c.label().to_string());
+        if study.normalize.is_some() {
+            header.push(format!("{}/J_o", c.label()));
+        }
+    }
+    let mut rows = vec![header];
+    for p in &summary.points {
+        let mut row: Vec<String> = summary
+            .sweep
+            .iter()
+            .map(|k| discflow_scenarios::outputs::cell_json(p.params.get(k)))
+            .collect();
+        row.push(show(&p.flow_rate, 5));
+        row.push(format!("{}/{}", p.clogged, p.runs));
+        if let Some(n) = &p.normalized {
+            row.push(show(n, 3));
+        }
+        for c in &study.companions {
+            match p.companions.get(&c.name) {
+                Some(s) => {
+                    row.push(show(&s.flow_rate, 5));
+                    if let Some(n) = &s.normalized {
+                        row.push(show(n, 3));
+                    }
+                }
+                None => row.push(String::new()),
+            }
+        }
+        rows.push(row);
+    }
+    for (k, r) in summary.references.iter().enumerate() {
+        let params: Vec<String> = r.params.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        println!(
+            "reference {k} (J_o{}): {} per {unit} ({} replicas, {} clogged)",
+            if params.is_empty() {
+                String::new()
+            } else {
+                format!(", {}", params.join(", "))
+            },
+            show(&r.flow_rate, 5),
+            r.runs,
+            r.clogged
+        );
+    }
+    let widths: Vec<usize> = (0..rows[0].len())
+        .map(|c| {
+            rows.iter()
+                .map(|r| r.get(c).map_or(0, |s| s.chars().count()))
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    for r in rows {
+        let line: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(c, s)| format!("{s:<w$}", w = widths[c]))
+            .collect();
+        println!("{}", line.join("  ").trim_end());
+    }
 }

@@ -1,0 +1,125 @@
+//! Statistics of failed moves below the obstacle (SPEC §4, paper Fig. 6).
+
+use discflow_core::engine::{RunPlan, StepInfo};
+use discflow_core::error::finite;
+use discflow_core::{
+    FieldError, Observer, ParticleState, PluginInfo, PluginKind, Result, World, inventory,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::egress_intervals::to_json;
+use crate::histogram::{Ccdf, Histogram};
+
+/// `|n_hit|` of every particle whose centre is below `below` (default: the
+/// centre height of the first obstacle — the first boundary that is not the
+/// container), sampled after every measured step, and its complementary
+/// distribution `P(|n_hit| >= nu)`. In a system without an obstacle and
+/// without `below` (the `[normalize]` reference of a sweep) it records
+/// nothing and says so: `below` is `null` in its result.
+///
+/// ```toml
+/// [[observers]]
+/// type = "HitStatistics"
+/// below = 13.5   # optional
+/// ```
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HitStatistics {
+    /// Height below which particles are sampled.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub below: Option<f64>,
+    #[serde(skip)]
+    threshold: Option<f64>,
+    #[serde(skip)]
+    dense: Vec<u64>,
+}
+
+/// What [`HitStatistics`] measured.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct HitStatisticsResult {
+    /// The height used (`null`: no obstacle, nothing recorded).
+    pub below: Option<f64>,
+    /// Particle samples taken (particles below × steps).
+    pub samples: u64,
+    /// Counts of each `|n_hit|`.
+    pub histogram: Histogram,
+    /// `P(|n_hit| >= nu)`: `x` is nu.
+    pub ccdf: Ccdf,
+}
+
+#[typetag::serde]
+impl Observer for HitStatistics {
+    fn validate(&self) -> Result<(), FieldError> {
+        if let Some(b) = self.below {
+            finite("below", b)?;
+        }
+        Ok(())
+    }
+
+    fn setup(&mut self, world: &World, _plan: &RunPlan) -> Result<()> {
+        let scene = world.scene();
+        self.threshold = self.below.or_else(|| {
+            scene
+                .boundaries()
+                .iter()
+                .filter(|b| b.container().is_none())
+                .find_map(|b| b.bounds())
+                .map(|bb| 0.5 * (bb.min.y + bb.max.y))
+        });
+        self.dense.clear();
+        Ok(())
+    }
+
+    fn observe(&mut self, world: &World, _info: &StepInfo) {
+        let Some(threshold) = self.threshold else {
+            return;
+        };
+        let p = world.particles();
+        for i in 0..p.len() {
+            if p.state[i] == ParticleState::Active && p.position[i].y < threshold {
+                let v = p.n_hit[i].unsigned_abs() as usize;
+                if v >= self.dense.len() {
+                    self.dense.resize(v + 1, 0);
+                }
+                self.dense[v] += 1;
+            }
+        }
+    }
+
+    fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
+        let histogram = Histogram::from_dense(&self.dense);
+        to_json(
+            HitStatisticsResult {
+                below: self.threshold,
+                samples: histogram.total(),
+                ccdf: histogram.ccdf(),
+                histogram,
+            },
+            plan,
+        )
+    }
+
+    fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
+        let parsed: Vec<HitStatisticsResult> = results
+            .iter()
+            .filter_map(|v| serde_json::from_value(v.clone()).ok())
+            .collect();
+        let histogram = Histogram::merge(parsed.iter().map(|r| &r.histogram));
+        serde_json::to_value(HitStatisticsResult {
+            below: parsed.first().and_then(|r| r.below),
+            samples: histogram.total(),
+            ccdf: histogram.ccdf(),
+            histogram,
+        })
+        .ok()
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Observer,
+        name: "HitStatistics",
+        summary: "|n_hit| of the particles below the obstacle centre, every measured step, and P(|n_hit| >= nu)",
+        example: "type = \"HitStatistics\"\nbelow = 13.5   # optional, default: the first obstacle's centre height",
+    }
+}

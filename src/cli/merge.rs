@@ -1,0 +1,42 @@
+//! `discflow merge` and `discflow plot`.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use discflow_scenarios::merge;
+
+use super::Failure;
+
+#[derive(Debug, Args)]
+pub(super) struct MergeArgs {
+    /// Shard output folders (each written by `discflow run --shard I/N`).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where to write the combined results (default: results/<name>/).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+pub(super) fn merge(args: MergeArgs) -> Result<(), Failure> {
+    let (_, _, study) = merge::study_of(&args.dirs[0]).map_err(Failure::input)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    let summary = merge::merge(&args.dirs, &out).map_err(Failure::input)?;
+    super::run::print_summary(&study, &summary);
+    println!("results: {}", out.join("summary.json").display());
+    Ok(())
+}
+
+pub(super) fn plot(dir: &Path) -> Result<(), Failure> {
+    merge::replot(dir).map_err(Failure::input)?;
+    let mut figures: Vec<String> = std::fs::read_dir(dir)
+        .map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png") || n.ends_with(".svg"))
+        .collect();
+    figures.sort();
+    println!("figures in {}: {}", dir.display(), figures.join(", "));
+    Ok(())
+}

@@ -1,0 +1,52 @@
+//! `discflow snapshot`: a picture of the hopper and its discs (Fig. 1b).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use discflow_core::rng::run_seed;
+use discflow_scenarios::{plot, replica};
+
+use super::{Failure, ScenarioArgs};
+
+#[derive(Debug, Args)]
+pub(super) struct SnapshotArgs {
+    /// Scenario file (default: the embedded quick start); a sweep's base system is drawn.
+    scenario: Option<PathBuf>,
+    /// Cycles to run before drawing (default: the scenario's run.warmup).
+    #[arg(long, value_name = "N")]
+    cycles: Option<u64>,
+    /// Output folder (default: results/<name>/); writes snapshot.png and snapshot.svg.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    common: ScenarioArgs,
+}
+
+pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
+    let loaded = args.common.system(args.scenario.as_deref(), "quickstart")?;
+    let cycles = args.cycles.unwrap_or(loaded.plan.warmup);
+    let seed = run_seed(loaded.scenario.seed, 0, 0);
+    let mut engine = replica::engine(&loaded, seed)
+        .map_err(|e| Failure::input(format!("{}: {e}", loaded.source.file)))?;
+    engine.advance(cycles).map_err(Failure::run)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&loaded.scenario.name));
+    std::fs::create_dir_all(&out).map_err(|e| {
+        Failure::run(format!(
+            "{}: cannot create the output folder: {e}",
+            out.display()
+        ))
+    })?;
+    let title = format!(
+        "{} after {cycles} {}s",
+        loaded.scenario.name,
+        loaded.scenario.model.time_unit()
+    );
+    plot::snapshot(&engine.world, &title, &out, "snapshot").map_err(Failure::run)?;
+    println!(
+        "snapshot: {} and snapshot.svg",
+        out.join("snapshot.png").display()
+    );
+    Ok(())
+}
