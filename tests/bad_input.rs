@@ -6,15 +6,17 @@
 //! # set: run.measure=10        (optional: command-line overrides to apply)
 //! ```
 //!
-//! The scenario is loaded and, if that succeeds, its first replica's initial
-//! state is built (placement errors appear only then). Every file under
+//! The scenario is loaded as a study (every sweep point, reference and
+//! companion) and, if that succeeds, the initial state of each run set's
+//! first replica is built (placement errors appear only then). Every file under
 //! `tests/good/` must load and place without error.
 //!
 //! Set `DISCFLOW_BLESS=1` to print the messages instead of checking them.
 
 use std::path::Path;
 
-use discflow::scenarios::{self, Override, replica};
+use discflow::scenarios::study::Task;
+use discflow::scenarios::{Override, Study, replica};
 
 fn outcome(path: &Path) -> (Result<(), String>, Option<String>) {
     let text = std::fs::read_to_string(path).expect("readable test file");
@@ -28,18 +30,20 @@ fn outcome(path: &Path) -> (Result<(), String>, Option<String>) {
         }
     }
     let file = path.file_name().unwrap().to_string_lossy().into_owned();
-    let result = scenarios::load_text(&file, &text, &overrides)
+    let result = Study::load_text(&file, &text, &overrides)
         .map_err(|e| e.to_string())
-        .and_then(|loaded| {
-            let seed = discflow::core::rng::run_seed(loaded.scenario.seed, 0, 0);
-            replica::initial_world(&loaded, seed)
-                .map(|_| ())
-                .map_err(|e| {
-                    loaded
+        .and_then(|study| {
+            // the first replica of every run set must place
+            for (k, set) in study.runs.iter().enumerate() {
+                let seed = study.seed(Task { run: k, replica: 0 });
+                replica::initial_world(&set.loaded, seed).map_err(|e| {
+                    set.loaded
                         .source
-                        .error(&e.field, e.message, &loaded.overrides)
+                        .error(&e.field, e.message, &set.loaded.overrides)
                         .to_string()
-                })
+                })?;
+            }
+            Ok(())
         });
     (result, expect)
 }
@@ -83,6 +87,7 @@ fn every_good_file_loads_and_places() {
     all.extend(files("scenarios"));
     all.extend(files("scenarios/snapshot"));
     all.extend(files("scenarios/bench"));
+    all.extend(files("scenarios/paper"));
     for path in all {
         let (result, _) = outcome(&path);
         if let Err(e) = result {

@@ -48,3 +48,32 @@ fn small_flat_obstacle_summary() {
 fn small_bidisperse_summary() {
     insta::assert_snapshot!(summary_of("small-bidisperse.toml"));
 }
+
+#[test]
+fn small_sweep_summary_and_csv() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/snapshot/small-sweep.toml");
+    let study = Study::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        out: out.path().to_path_buf(),
+        threads: Some(2),
+        progress: ProgressMode::Quiet,
+        shard: None,
+    };
+    runner::run(&study, &opts).unwrap();
+    let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
+    insta::assert_snapshot!("small_sweep_csv", read("summary.csv"));
+    // the summary without the bulky CCDF arrays (they are checked by the CSV-free tests)
+    let mut summary: serde_json::Value = serde_json::from_str(&read("summary.json")).unwrap();
+    for p in summary["points"].as_array_mut().unwrap() {
+        p.as_object_mut().unwrap().remove("observers");
+        for c in p["companions"].as_object_mut().unwrap().values_mut() {
+            c.as_object_mut().unwrap().remove("observers");
+        }
+    }
+    insta::assert_snapshot!(
+        "small_sweep_summary",
+        serde_json::to_string_pretty(&summary).unwrap()
+    );
+}

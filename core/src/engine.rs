@@ -247,3 +247,98 @@ impl Engine {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::boundary::Boundary;
+    use crate::event::Event;
+    use crate::geometry::{Primitive, Surface};
+    use crate::particles::Particles;
+    use crate::scene::Scene;
+    use glam::DVec2;
+    use serde::{Deserialize, Serialize};
+    use std::sync::Arc;
+
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct Floor;
+
+    #[typetag::serde]
+    impl Boundary for Floor {
+        fn surface(&self, p: DVec2) -> Surface {
+            self.primitives().unwrap()[0].surface(p)
+        }
+        fn primitives(&self) -> Option<Vec<Primitive>> {
+            Some(vec![Primitive::segment(
+                DVec2::new(-5.0, 0.0),
+                DVec2::new(5.0, 0.0),
+            )])
+        }
+    }
+
+    /// Dynamics that report egress at scripted steps (counted from the start
+    /// of the run, warm-up included), and nothing else.
+    struct Scripted {
+        step: u64,
+        egress_at: Vec<u64>,
+    }
+
+    impl Dynamics for Scripted {
+        fn step(&mut self, _w: &mut World, _r: &mut SimRng, events: &mut Events) -> Result<()> {
+            self.step += 1;
+            for _ in self.egress_at.iter().filter(|s| **s == self.step) {
+                events.push(Event::Egress {
+                    particle: 0,
+                    position: DVec2::ZERO,
+                });
+            }
+            Ok(())
+        }
+    }
+
+    fn run(egress_at: Vec<u64>, measure: u64, clog: u64, stop: bool) -> RunOutcome {
+        let scene = Scene::new(vec![Box::new(Floor)], 1.0, 1.0, 1.0).unwrap();
+        let world = World::new(
+            Arc::new(scene),
+            Particles::new(vec![1.0], vec![1.0], vec![0]),
+        );
+        let dynamics = Box::new(Scripted { step: 0, egress_at });
+        let mut engine = Engine::new(world, dynamics, crate::rng::stream(1, 1), Vec::new());
+        let plan = RunPlan {
+            warmup: 10,
+            measure,
+            step_time: 1.0,
+            clog_steps: Some(clog),
+            stop_when_clogged: stop,
+        };
+        engine.run(&plan, &mut |_| {}, None).unwrap()
+    }
+
+    #[test]
+    fn clog_detection_on_a_synthetic_egress_sequence() {
+        // measured steps 1..=100 are run steps 11..=110
+        // egress at measured 5, 5, 40, 95: gaps 4 (start), 34, 54, 5 (end)
+        let o = run(vec![3, 15, 15, 50, 105], 100, 54, false);
+        assert_eq!(
+            o.egress, 4,
+            "warm-up egress is not counted; two in one step count twice"
+        );
+        assert_eq!(o.longest_gap, 54);
+        assert!(
+            !o.clogged,
+            "a stretch of exactly clog_cycles is not clogged"
+        );
+        assert!(run(vec![15, 50, 105], 100, 53, false).clogged);
+        // a stretch touching the end of the window counts
+        let tail = run(vec![15], 100, 60, false);
+        assert_eq!(tail.longest_gap, 95);
+        assert!(tail.clogged);
+        // no egress at all: the whole window
+        assert_eq!(run(vec![], 100, 1000, false).longest_gap, 100);
+        // stopping early: as soon as the stretch exceeds the threshold
+        let early = run(vec![15], 100, 20, true);
+        assert!(early.clogged && early.stopped_early);
+        assert_eq!(early.steps, 26);
+        assert_eq!(early.longest_gap, 21);
+    }
+}
