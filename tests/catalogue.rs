@@ -3,7 +3,8 @@
 
 use discflow::core::registry::{PluginKind, plugins};
 use discflow::core::{
-    AcceptanceRule, Boundary, Exit, Model, MoveProposal, Observer, Placement, Reinjection,
+    AcceptanceRule, Boundary, ContactLaw, Exit, Model, MoveProposal, Observer, Placement,
+    Reinjection,
 };
 use uniform_square as _;
 
@@ -11,6 +12,7 @@ fn name_of(kind: PluginKind, example: &str) -> Result<&'static str, toml::de::Er
     Ok(match kind {
         PluginKind::Model => toml::from_str::<Box<dyn Model>>(example)?.typetag_name(),
         PluginKind::Proposal => toml::from_str::<Box<dyn MoveProposal>>(example)?.typetag_name(),
+        PluginKind::Contact => toml::from_str::<Box<dyn ContactLaw>>(example)?.typetag_name(),
         PluginKind::Acceptance => {
             toml::from_str::<Box<dyn AcceptanceRule>>(example)?.typetag_name()
         }

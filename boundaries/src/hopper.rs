@@ -37,6 +37,11 @@ pub struct Hopper {
     /// Cut height `H`: keep only the walls above it and exit there.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cut: Option<f64>,
+    /// Height of vertical guard walls at `x = ±W/2` above the top border
+    /// (molecular dynamics: they keep reinjected discs from being fired
+    /// over the rim, SPEC §3); `inf` for walls without end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guard: Option<f64>,
 }
 
 impl Hopper {
@@ -47,6 +52,7 @@ impl Hopper {
             angle: 0.4325,
             top_width: None,
             cut: None,
+            guard: None,
         }
     }
 
@@ -70,14 +76,21 @@ impl Hopper {
         0.5 * self.orifice_width() + y * self.angle.tan()
     }
 
-    fn walls(&self) -> [Primitive; 2] {
+    fn walls(&self) -> Vec<Primitive> {
         let y0 = self.exit_height();
         let x0 = self.half_width_at(y0);
         let (l, w) = (self.height, 0.5 * self.top());
-        [
+        let mut walls = vec![
             Primitive::segment(DVec2::new(-x0, y0), DVec2::new(-w, l)),
             Primitive::segment(DVec2::new(x0, y0), DVec2::new(w, l)),
-        ]
+        ];
+        if let Some(g) = self.guard {
+            // "without end": far beyond any flight under gravity
+            let top = l + g.min(1e9);
+            walls.push(Primitive::segment(DVec2::new(-w, l), DVec2::new(-w, top)));
+            walls.push(Primitive::segment(DVec2::new(w, l), DVec2::new(w, top)));
+        }
+        walls
     }
 }
 
@@ -88,7 +101,17 @@ impl Boundary for Hopper {
     }
 
     fn primitives(&self) -> Option<Vec<Primitive>> {
-        Some(self.walls().to_vec())
+        Some(self.walls())
+    }
+
+    fn bounds(&self) -> Option<Aabb> {
+        // the walls of the hopper itself: guard walls above it do not grow
+        // the grid (discs up there are rare; the grid clamps them exactly)
+        let half = 0.5 * self.top();
+        Some(Aabb::new(
+            DVec2::new(-half, self.exit_height()),
+            DVec2::new(half, self.height),
+        ))
     }
 
     fn contains(&self, p: DVec2) -> bool {
@@ -136,6 +159,14 @@ impl Boundary for Hopper {
                 ),
             ));
         }
+        if let Some(g) = self.guard
+            && (g.is_nan() || g <= 0.0)
+        {
+            return Err(FieldError::new(
+                "guard",
+                format!("expected a height > 0 (or inf), got {g}"),
+            ));
+        }
         if let Some(h) = self.cut
             && !(h.is_finite() && h >= 0.0 && h < self.height)
         {
@@ -153,7 +184,7 @@ inventory::submit! {
         kind: PluginKind::Boundary,
         name: "Hopper",
         summary: "symmetric hopper, orifice at the origin; `cut = H` keeps the walls above H and exits there (J_i)",
-        example: "type = \"Hopper\"\nheight = 83.0\nangle = 0.4325\ntop_width = 83.0   # optional, default: height\ncut = 13.5         # optional: cut hopper",
+        example: "type = \"Hopper\"\nheight = 83.0\nangle = 0.4325\ntop_width = 83.0   # optional, default: height\ncut = 13.5         # optional: cut hopper\nguard = 20.0       # optional: guard walls above the top (MD)",
     }
 }
 

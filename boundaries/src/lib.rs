@@ -5,14 +5,21 @@
 //! - [`Hopper`]: the symmetric hopper, optionally cut at a height (`J_i`);
 //! - [`DiscObstacle`]: one fixed disc (the paper's round obstacle);
 //! - [`FlatObstacle`]: three fixed discs side by side;
+//! - [`Lid`]: a damped horizontal wall (MD `J_i` runs);
 //! - [`BelowLine`]: an exit line;
-//! - [`TopWindow`]: reinjection at the top border.
+//! - [`TopWindow`]: reinjection at the top border (Monte Carlo);
+//! - [`ShiftUp`]: reinjection by a vertical shift (molecular dynamics).
 
 pub mod below_line;
 pub mod disc_obstacle;
 pub mod flat_obstacle;
 pub mod hopper;
+pub mod lid;
+pub mod shift_up;
 pub mod top_window;
+
+pub use lid::Lid;
+pub use shift_up::ShiftUp;
 
 pub use below_line::BelowLine;
 pub use disc_obstacle::DiscObstacle;

@@ -80,6 +80,12 @@ pub trait Boundary: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
         true
     }
 
+    /// Factor on the contact law's damping for discs touching this boundary
+    /// (molecular dynamics): 1 for walls; the paper's lid uses 50.
+    fn damping(&self) -> f64 {
+        1.0
+    }
+
     /// `Some` when this boundary is the system's container.
     fn container(&self) -> Option<Container> {
         None

@@ -30,6 +30,16 @@ pub trait Model: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
     /// What one unit of model time is called, for flow rates ("cycle").
     fn time_unit(&self) -> &'static str;
 
+    /// Type name of the placement used when the scenario names none.
+    fn default_placement(&self) -> &'static str {
+        "RandomSequential"
+    }
+
+    /// Type name of the reinjection used when the scenario names none.
+    fn default_reinjection(&self) -> &'static str {
+        "TopWindow"
+    }
+
     /// Side of the neighbour-grid cells for discs up to `max_diameter`.
     fn cell_size(&self, max_diameter: f64) -> f64 {
         max_diameter

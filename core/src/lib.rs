@@ -13,6 +13,7 @@
 //! | [`Dynamics`] | advances the world one step (cycle or time step) | world | world |
 //! | [`MoveProposal`] | proposes a trial displacement | particle | – |
 //! | [`AcceptanceRule`] | accepts or rejects a trial position | world | – |
+//! | [`ContactLaw`] | normal force between touching soft discs (MD) | pair | – |
 //! | [`Boundary`] | fixed geometry: surface distance and normal | – | – |
 //! | [`Exit`] | says when a particle has left the system | position | – |
 //! | [`Reinjection`] | says where a particle that left comes back | world | – |
@@ -22,6 +23,7 @@
 pub mod acceptance;
 pub mod any;
 pub mod boundary;
+pub mod contact;
 pub mod dynamics;
 pub mod engine;
 pub mod error;
@@ -42,6 +44,7 @@ pub mod world;
 pub use acceptance::AcceptanceRule;
 pub use any::AsAny;
 pub use boundary::{Boundary, Container};
+pub use contact::ContactLaw;
 pub use dynamics::{Dynamics, Model};
 pub use engine::{Engine, Phase, RunOutcome, RunPlan, StepInfo};
 pub use error::{Error, FieldError, Result};

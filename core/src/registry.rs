@@ -24,6 +24,8 @@ pub enum PluginKind {
     Proposal,
     /// `[model] acceptance = {...}` (Monte Carlo).
     Acceptance,
+    /// `[model] contact = {...}` (molecular dynamics).
+    Contact,
     /// `[[boundaries]]`.
     Boundary,
     /// `[exit]`.
@@ -38,12 +40,13 @@ pub enum PluginKind {
 
 impl PluginKind {
     /// Every kind, in the order a scenario file uses them.
-    pub const ALL: [PluginKind; 8] = [
+    pub const ALL: [PluginKind; 9] = [
         PluginKind::Placement,
         PluginKind::Boundary,
         PluginKind::Model,
         PluginKind::Proposal,
         PluginKind::Acceptance,
+        PluginKind::Contact,
         PluginKind::Exit,
         PluginKind::Reinjection,
         PluginKind::Observer,
@@ -55,6 +58,7 @@ impl PluginKind {
             PluginKind::Model => "[model]",
             PluginKind::Proposal => "[model] proposal",
             PluginKind::Acceptance => "[model] acceptance",
+            PluginKind::Contact => "[model] contact",
             PluginKind::Boundary => "[[boundaries]]",
             PluginKind::Exit => "[exit]",
             PluginKind::Reinjection => "[reinjection]",

@@ -12,14 +12,24 @@ use crate::error::FieldError;
 use crate::geometry::{Aabb, Primitive, Surface};
 use crate::grid::CellGrid;
 
-/// One piece of a boundary surface.
+/// The shape of one piece of a boundary surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Piece {
+pub enum Shape {
     /// A built-in primitive, evaluated inline.
     Primitive(Primitive),
     /// A boundary without primitives, evaluated through its trait object
     /// (index into [`Scene::boundaries`]).
     Custom(u32),
+}
+
+/// One piece of a boundary surface, with its boundary's contact damping
+/// factor (molecular dynamics; 1 for walls, 50 for the paper's lid).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Piece {
+    /// Its shape.
+    pub shape: Shape,
+    /// Multiplies the contact law's damping.
+    pub damping: f64,
 }
 
 /// Boundaries plus the grid layout they were compiled for.
@@ -77,9 +87,16 @@ impl Scene {
         let mut all = Vec::new();
         let mut area: Option<Aabb> = None;
         for (i, b) in boundaries.iter().enumerate() {
+            let damping = b.damping();
             match b.primitives() {
-                Some(prims) => all.extend(prims.into_iter().map(Piece::Primitive)),
-                None => all.push(Piece::Custom(i as u32)),
+                Some(prims) => all.extend(prims.into_iter().map(|p| Piece {
+                    shape: Shape::Primitive(p),
+                    damping,
+                })),
+                None => all.push(Piece {
+                    shape: Shape::Custom(i as u32),
+                    damping,
+                }),
             }
             if let Some(bb) = b.bounds() {
                 area = Some(area.map_or(bb, |a| a.union(bb)));
@@ -114,9 +131,9 @@ impl Scene {
                 scene.cell_start.push(scene.cell_pieces.len() as u32);
                 let cell_area = template.cell_area(ix, iy);
                 for piece in &scene.all {
-                    let near = match piece {
-                        Piece::Primitive(p) => p.distance_to_box(&cell_area) < reach,
-                        Piece::Custom(b) => {
+                    let near = match &piece.shape {
+                        Shape::Primitive(p) => p.distance_to_box(&cell_area) < reach,
+                        Shape::Custom(b) => {
                             scene.boundaries[*b as usize].bounds().is_none_or(|bb| {
                                 bb.distance(0.5 * (cell_area.min + cell_area.max))
                                     < reach + 0.5 * cell_area.size().length()
@@ -189,9 +206,9 @@ impl Scene {
     #[inline(always)]
     pub fn pieces_overlap(&self, pieces: &[Piece], p: DVec2, r: f64) -> bool {
         for piece in pieces {
-            let hit = match piece {
-                Piece::Primitive(prim) => prim.overlaps(p, r),
-                Piece::Custom(b) => self.boundaries[*b as usize].surface(p).distance < r,
+            let hit = match &piece.shape {
+                Shape::Primitive(prim) => prim.overlaps(p, r),
+                Shape::Custom(b) => self.boundaries[*b as usize].surface(p).distance < r,
             };
             if hit {
                 return true;
@@ -203,9 +220,9 @@ impl Scene {
     /// The surface of one piece as seen from `p`.
     #[inline]
     pub fn piece_surface(&self, piece: &Piece, p: DVec2) -> Surface {
-        match piece {
-            Piece::Primitive(prim) => prim.surface(p),
-            Piece::Custom(b) => self.boundaries[*b as usize].surface(p),
+        match &piece.shape {
+            Shape::Primitive(prim) => prim.surface(p),
+            Shape::Custom(b) => self.boundaries[*b as usize].surface(p),
         }
     }
 

@@ -7,12 +7,23 @@
 //!   [`discflow_core::AcceptanceRule`];
 //! - proposals: [`GaussianTetris`];
 //! - acceptance rules: [`HardCore`];
-//! - placements: [`RandomSequential`].
+//! - placements: [`RandomSequential`], [`Lattice`];
+//! - [`MolecularDynamics`]: frictionless soft discs (SPEC §3) with the
+//!   [`LinearSpringDashpot`] contact and a Verlet [`NeighborList`].
 
 pub mod gaussian_tetris;
 pub mod hard_core;
+pub mod lattice;
+pub mod linear_spring_dashpot;
+pub mod molecular_dynamics;
 pub mod monte_carlo;
+pub mod neighbor_list;
 pub mod random_sequential;
+
+pub use lattice::Lattice;
+pub use linear_spring_dashpot::LinearSpringDashpot;
+pub use molecular_dynamics::{MdDynamics, MolecularDynamics};
+pub use neighbor_list::NeighborList;
 
 pub use gaussian_tetris::GaussianTetris;
 pub use hard_core::HardCore;

@@ -11,10 +11,9 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use discflow_boundaries::TopWindow;
 use discflow_core::engine::RunPlan;
 use discflow_core::exit::ExitRule;
-use discflow_core::{FieldError, Reinjection, Scene};
+use discflow_core::{FieldError, Placement, Reinjection, Scene};
 
 use crate::schema::Scenario;
 use crate::source::{Override, ScenarioError, Source};
@@ -36,8 +35,10 @@ pub struct LoadedScenario {
     pub plan: RunPlan,
     /// The exit, compiled.
     pub exit: ExitRule,
-    /// The reinjection rule (default TopWindow when there is an exit).
+    /// The reinjection rule (the model's default when there is an exit).
     pub reinjection: Option<Box<dyn Reinjection>>,
+    /// The placement (the model's default unless the scenario names one).
+    pub placement: Box<dyn Placement>,
 }
 
 impl LoadedScenario {
@@ -235,7 +236,16 @@ fn validate(
     let reinjection: Option<Box<dyn Reinjection>> = match (&scenario.reinjection, &exit) {
         (Some(r), _) => Some(r.clone()),
         (None, ExitRule::Never) => None,
-        (None, _) => Some(Box::new(TopWindow::default())),
+        (None, _) => Some(
+            plugin_by_name(scenario.model.default_reinjection(), "reinjection")
+                .map_err(&located)?,
+        ),
+    };
+    let placement: Box<dyn Placement> = match &scenario.placement {
+        Some(p) => p.clone(),
+        None => {
+            plugin_by_name(scenario.model.default_placement(), "placement").map_err(&located)?
+        }
     };
     if let Some(r) = &reinjection {
         let mut probe = r.clone();
@@ -280,6 +290,23 @@ fn validate(
         plan,
         exit,
         reinjection,
+        placement,
+    })
+}
+
+/// A plugin with all its defaults, from its type name.
+fn plugin_by_name<T: ?Sized>(name: &str, field: &str) -> Result<Box<T>, FieldError>
+where
+    Box<T>: serde::de::DeserializeOwned,
+{
+    toml::from_str::<Box<T>>(&format!("type = \"{name}\"")).map_err(|e| {
+        FieldError::new(
+            field,
+            format!(
+                "the model's default `{name}` cannot be built: {}",
+                e.message()
+            ),
+        )
     })
 }
 
@@ -311,7 +338,9 @@ fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
             discflow_core::error::positive(&at("mass"), m)?;
         }
     }
-    s.placement.validate().map_err(|e| e.within("placement"))?;
+    if let Some(p) = &s.placement {
+        p.validate().map_err(|e| e.within("placement"))?;
+    }
     if s.boundaries.is_empty() {
         return Err(FieldError::new(
             "boundaries",

@@ -9,7 +9,8 @@
 use std::path::Path;
 use std::sync::Once;
 
-use discflow_core::{ParticleState, Primitive, World, scene::Piece};
+use discflow_core::scene::Shape;
+use discflow_core::{ParticleState, Primitive, World};
 use discflow_observers::Ccdf;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -672,8 +673,8 @@ impl Figure for SnapshotFigure<'_> {
         let per_unit = (px.end - px.start) as f64 / (hi.x - lo.x);
         let radius = |r: f64| ((r * per_unit).round() as i32).max(1);
         for piece in scene.pieces() {
-            match piece {
-                Piece::Primitive(Primitive::Segment(s)) => {
+            match &piece.shape {
+                Shape::Primitive(Primitive::Segment(s)) => {
                     chart
                         .draw_series(LineSeries::new(
                             [(s.a.x, s.a.y), (s.b.x, s.b.y)],
@@ -681,7 +682,7 @@ impl Figure for SnapshotFigure<'_> {
                         ))
                         .map_err(|e| e.to_string())?;
                 }
-                Piece::Primitive(Primitive::Disc { centre, radius: r }) => {
+                Shape::Primitive(Primitive::Disc { centre, radius: r }) => {
                     chart
                         .draw_series(std::iter::once(Circle::new(
                             (centre.x, centre.y),
@@ -690,7 +691,7 @@ impl Figure for SnapshotFigure<'_> {
                         )))
                         .map_err(|e| e.to_string())?;
                 }
-                Piece::Custom(_) => {}
+                Shape::Custom(_) => {}
             }
         }
         chart

@@ -32,7 +32,7 @@ pub fn initial_world(loaded: &LoadedScenario, seed: u64) -> Result<World, FieldE
     let mut prng = rng::stream(seed, streams::PLACEMENT);
     let particles = particles(loaded, &mut prng);
     let mut world = World::new(loaded.scene.clone(), particles);
-    loaded.scenario.placement.place(&mut world, &mut prng)?;
+    loaded.placement.place(&mut world, &mut prng)?;
     Ok(world)
 }
 

@@ -8,7 +8,7 @@
 //! count = 2048
 //! diameter = 1.0
 //!
-//! [placement]                    # optional, default RandomSequential
+//! [placement]                    # optional, default: the model's (RandomSequential)
 //! type = "RandomSequential"
 //!
 //! [[boundaries]]                 # the container and the obstacles
@@ -20,7 +20,7 @@
 //! type = "MonteCarlo"
 //! proposal = { type = "GaussianTetris", sigma = 0.05, alpha = 0.333 }
 //!
-//! [reinjection]                  # optional, default TopWindow (W = L/2)
+//! [reinjection]                  # optional, default: the model's (TopWindow, W = L/2)
 //! type = "TopWindow"
 //!
 //! [run]                          # optional, defaults below
@@ -34,7 +34,6 @@
 //! ```
 
 use discflow_core::{Boundary, Exit, Model, Observer, Placement, Reinjection};
-use discflow_models::RandomSequential;
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -52,9 +51,10 @@ pub struct Scenario {
     pub seed: u64,
     /// Particle groups.
     pub particles: Vec<ParticleGroup>,
-    /// Initial state.
-    #[serde(default = "default_placement")]
-    pub placement: Box<dyn Placement>,
+    /// Initial state; default: the model's (RandomSequential for Monte
+    /// Carlo, Lattice for molecular dynamics).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placement: Option<Box<dyn Placement>>,
     /// Container and obstacles.
     pub boundaries: Vec<Box<dyn Boundary>>,
     /// The dynamics.
@@ -62,7 +62,8 @@ pub struct Scenario {
     /// Where particles leave; default the container's exit line.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub exit: Option<Box<dyn Exit>>,
-    /// Where they come back; default TopWindow.
+    /// Where they come back; default: the model's (TopWindow for Monte
+    /// Carlo, ShiftUp for molecular dynamics).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reinjection: Option<Box<dyn Reinjection>>,
     /// Windows, replicas, clogging.
@@ -71,10 +72,6 @@ pub struct Scenario {
     /// Measurements besides the built-in egress count.
     #[serde(default)]
     pub observers: Vec<Box<dyn Observer>>,
-}
-
-fn default_placement() -> Box<dyn Placement> {
-    Box::new(RandomSequential::default())
 }
 
 /// `[[particles]]`: `count` discs of one diameter.

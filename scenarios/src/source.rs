@@ -250,7 +250,8 @@ fn is_bare_word(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
-/// Sets `path` (dotted; numbers index arrays) in `doc` to `value`.
+/// Sets `path` (dotted; numbers index arrays) in `doc` to `value`. An
+/// index one past the end of a list appends to it.
 pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result<(), String> {
     let parts = split_path(path)?;
     let parts: Vec<&str> = parts.iter().map(String::as_str).collect();
@@ -287,6 +288,11 @@ pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result
                             "`{here}` is a list: expected an index 0..{len}, got `{part}`"
                         ));
                     };
+                    if last && i == len {
+                        // one past the end appends: `boundaries.2` adds a third boundary
+                        items.push(value);
+                        return Ok(());
+                    }
                     let Some(item) = items.get_mut(i) else {
                         return Err(format!(
                             "`{here}` has {len} entries: index {i} is out of range"

@@ -1,0 +1,39 @@
+//! Contact laws between soft discs (molecular dynamics).
+
+use std::fmt::Debug;
+
+use crate::any::AsAny;
+use crate::error::FieldError;
+
+/// The normal force between two touching discs.
+///
+/// Contract: for discs `i`, `j` with contact diameter `d_ij = (d_i + d_j)/2`,
+/// overlap `delta = d_ij - r_ij > 0`, and normal relative velocity
+/// `v_n = (v_i - v_j) · n` with `n` the unit vector from `j` to `i`
+/// (negative while they approach), return the force on `i` along `n`
+/// (positive: repulsive); `j` gets the opposite. `damping_scale` multiplies
+/// the dissipative part (1 between discs; a boundary's
+/// [`crate::Boundary::damping`] against it).
+///
+/// Fixed objects act as a mirror image of the disc (SPEC §3): the engine
+/// calls the law with the image's overlap `2 delta`, `d_ij = d_i` and
+/// `v_n = 2 v_i · n`. Called for every touching pair every step: keep it lean.
+#[typetag::serde(tag = "type")]
+pub trait ContactLaw: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+    /// Force on `i` along `n`.
+    fn normal_force(&self, delta: f64, d_ij: f64, v_n: f64, damping_scale: f64) -> f64;
+
+    /// Duration of a head-on contact between two discs of mass `mass` and
+    /// diameter `d` (used to check that `dt` resolves contacts).
+    fn contact_time(&self, mass: f64, d: f64) -> Option<f64> {
+        let _ = (mass, d);
+        None
+    }
+
+    /// Checks the fields; the error names the field.
+    fn validate(&self) -> Result<(), FieldError> {
+        Ok(())
+    }
+}
+
+dyn_clone::clone_trait_object!(ContactLaw);

@@ -1,0 +1,425 @@
+//! Frictionless soft-disc molecular dynamics (SPEC §3).
+
+use std::collections::VecDeque;
+
+use discflow_core::error::{non_negative, positive};
+use discflow_core::exit::ExitRule;
+use discflow_core::{
+    ContactLaw, DVec2, Dynamics, Error, Event, Events, FieldError, Model, ParticleState,
+    PluginInfo, PluginKind, Reinjection, Result, SimRng, World, inventory,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::linear_spring_dashpot::LinearSpringDashpot;
+use crate::neighbor_list::NeighborList;
+
+/// Newton's equations without rotation, integrated with velocity Verlet at
+/// step `dt`, under gravity `−m g ŷ`, with a contact law between touching
+/// discs and the mirror-image law against walls and obstacles.
+///
+/// Neighbours come from a Verlet list with a skin, rebuilt when a particle
+/// has moved half the skin (or one was reinjected). `run.warmup`,
+/// `run.measure` and `run.clog_cycles` are in time units.
+///
+/// ```toml
+/// [model]
+/// type = "MolecularDynamics"
+/// dt = 0.001
+/// gravity = 1e-4
+/// contact = { type = "LinearSpringDashpot", stiffness = 1.0, damping = 0.5 }
+/// skin = 0.3   # optional
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MolecularDynamics {
+    /// Time step.
+    pub dt: f64,
+    /// Gravitational acceleration `g`.
+    pub gravity: f64,
+    /// The contact law.
+    pub contact: Box<dyn ContactLaw>,
+    /// Verlet-list skin (units of d).
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+
+fn default_skin() -> f64 {
+    0.3
+}
+
+#[typetag::serde]
+impl Model for MolecularDynamics {
+    fn validate(&self) -> Result<(), FieldError> {
+        positive("dt", self.dt)?;
+        non_negative("gravity", self.gravity)?;
+        positive("skin", self.skin)?;
+        self.contact.validate().map_err(|e| e.within("contact"))
+    }
+
+    fn steps(&self, duration: f64) -> Result<u64, String> {
+        let steps = duration / self.dt;
+        let whole = steps.round();
+        if duration.is_finite() && duration >= 0.0 && (steps - whole).abs() <= 1e-6 * whole.max(1.0)
+        {
+            Ok(whole as u64)
+        } else {
+            Err(format!(
+                "molecular dynamics counts time: expected a multiple of dt = {} (>= 0), got {duration}",
+                self.dt
+            ))
+        }
+    }
+
+    fn step_time(&self) -> f64 {
+        self.dt
+    }
+
+    fn time_unit(&self) -> &'static str {
+        "time unit"
+    }
+
+    fn cell_size(&self, max_diameter: f64) -> f64 {
+        max_diameter + self.skin
+    }
+
+    fn default_placement(&self) -> &'static str {
+        "Lattice"
+    }
+
+    fn default_reinjection(&self) -> &'static str {
+        "ShiftUp"
+    }
+
+    fn build(
+        &self,
+        _world: &World,
+        exit: ExitRule,
+        reinjection: Option<Box<dyn Reinjection>>,
+    ) -> Result<Box<dyn Dynamics>> {
+        let law = (*self.contact)
+            .as_any()
+            .downcast_ref::<LinearSpringDashpot>();
+        Ok(match law {
+            Some(c) => Box::new(MdDynamics::new(Box::new(*c), self, exit, reinjection)),
+            None => Box::new(MdDynamics::<dyn ContactLaw>::new(
+                self.contact.clone(),
+                self,
+                exit,
+                reinjection,
+            )),
+        })
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Model,
+        name: "MolecularDynamics",
+        summary: "frictionless soft discs: velocity Verlet, gravity, contact law, Verlet list (SPEC §3)",
+        example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin",
+    }
+}
+
+/// One replica's MD state, generic over the contact law so that the
+/// built-in law is inlined into the force loop.
+pub struct MdDynamics<C: ?Sized + ContactLaw> {
+    contact: Box<C>,
+    dt: f64,
+    gravity: f64,
+    exit: ExitRule,
+    reinjection: Option<Box<dyn Reinjection>>,
+    accel: Vec<DVec2>,
+    inv_mass: Vec<f64>,
+    neighbors: NeighborList,
+    waiting: VecDeque<u32>,
+    step: u64,
+}
+
+impl<C: ?Sized + ContactLaw> MdDynamics<C> {
+    fn new(
+        contact: Box<C>,
+        model: &MolecularDynamics,
+        exit: ExitRule,
+        reinjection: Option<Box<dyn Reinjection>>,
+    ) -> Self {
+        Self {
+            contact,
+            dt: model.dt,
+            gravity: model.gravity,
+            exit,
+            reinjection,
+            accel: Vec::new(),
+            inv_mass: Vec::new(),
+            neighbors: NeighborList::new(model.skin),
+            waiting: VecDeque::new(),
+            step: 0,
+        }
+    }
+
+    /// The Verlet list (for tests and diagnostics).
+    pub fn neighbors(&self) -> &NeighborList {
+        &self.neighbors
+    }
+
+    /// Accelerations of every particle from the current positions and
+    /// velocities, using the Verlet list.
+    fn compute_accelerations(&mut self, world: &World) {
+        let p = world.particles();
+        let n = p.len();
+        let acc = &mut self.accel;
+        acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
+        let (x, v, r) = (&p.position, &p.velocity, &p.radius);
+        for i in 0..n {
+            let (xi, vi, ri) = (x[i], v[i], r[i]);
+            let mut fi = DVec2::ZERO;
+            for &j in self.neighbors.of(i) {
+                let j = j as usize;
+                let d = xi - x[j];
+                let reach = ri + r[j];
+                let r2 = d.length_squared();
+                if r2 < reach * reach && r2 > 0.0 {
+                    let dist = r2.sqrt();
+                    let normal = d / dist;
+                    let f = self.contact.normal_force(
+                        reach - dist,
+                        reach,
+                        (vi - v[j]).dot(normal),
+                        1.0,
+                    );
+                    let fv = normal * f;
+                    fi += fv;
+                    acc[j] -= fv;
+                }
+            }
+            acc[i] += fi;
+        }
+        let scene = world.scene();
+        let grid = world.grid();
+        for i in 0..n {
+            if p.state[i] != ParticleState::Active {
+                continue;
+            }
+            let (xi, ri) = (x[i], r[i]);
+            let pieces = scene.pieces_near(grid.raw_coords(xi));
+            for piece in pieces {
+                let s = scene.piece_surface(piece, xi);
+                let delta = ri - s.distance;
+                if delta > 0.0 {
+                    // the mirror image: overlap 2 delta, approach speed 2 v·n
+                    let vn = 2.0 * v[i].dot(s.normal);
+                    let f = self
+                        .contact
+                        .normal_force(2.0 * delta, 2.0 * ri, vn, piece.damping);
+                    acc[i] += s.normal * f;
+                }
+            }
+            acc[i] = acc[i] * self.inv_mass[i] - DVec2::new(0.0, self.gravity);
+        }
+    }
+
+    fn blow_up(&self, world: &World, i: usize, speed: f64) -> Error {
+        let p = world.particles();
+        let hint = self
+            .contact
+            .contact_time(p.mass[i], p.diameter[i])
+            .map(|t| {
+                format!(
+                    "; a contact lasts about {t:.3} time units, so dt should be below {:.3}",
+                    t / 20.0
+                )
+            })
+            .unwrap_or_default();
+        Error::Run {
+            step: self.step,
+            message: format!(
+                "the simulation blew up: particle {i} at ({:.4}, {:.4}) moves {speed:.3e} per unit time, \
+                 more than half its radius per step; dt = {} is too large{hint}",
+                p.position[i].x, p.position[i].y, self.dt
+            ),
+        }
+    }
+}
+
+impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
+    fn setup(&mut self, world: &mut World, _rng: &mut SimRng) -> Result<()> {
+        let n = world.len();
+        self.accel = vec![DVec2::ZERO; n];
+        self.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
+        if !matches!(self.exit, ExitRule::Never) && self.reinjection.is_none() {
+            return Err(FieldError::new(
+                "reinjection",
+                "particles can leave through the exit but no reinjection is configured",
+            )
+            .into());
+        }
+        self.waiting = (0..n as u32)
+            .filter(|&i| world.particles().state[i as usize] == ParticleState::Waiting)
+            .collect();
+        self.neighbors.build(world);
+        self.compute_accelerations(world);
+        Ok(())
+    }
+
+    fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
+        self.step += 1;
+        let dt = self.dt;
+        let mut rebuild = false;
+        for _ in 0..self.waiting.len() {
+            let Some(i) = self.waiting.pop_front() else {
+                break;
+            };
+            match self
+                .reinjection
+                .as_mut()
+                .and_then(|r| r.reinject(i as usize, world, rng))
+            {
+                Some(pos) => {
+                    world.activate(i as usize, pos);
+                    events.push(Event::Reentry {
+                        particle: i,
+                        position: pos,
+                    });
+                    rebuild = true;
+                }
+                None => self.waiting.push_back(i),
+            }
+        }
+
+        // half kick and drift
+        let limit = 0.5
+            * world
+                .particles()
+                .radius
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min)
+            / dt;
+        let mut fastest = (0.0f64, 0usize);
+        {
+            let p = world.particles_mut();
+            for i in 0..p.len() {
+                if p.state[i] != ParticleState::Active {
+                    continue;
+                }
+                let v = p.velocity[i] + self.accel[i] * (0.5 * dt);
+                p.velocity[i] = v;
+                p.position[i] += v * dt;
+                let s2 = v.length_squared();
+                if s2.is_nan() || s2 > fastest.0 {
+                    fastest = (s2, i);
+                }
+            }
+        }
+        let speed = fastest.0.sqrt();
+        if speed.is_nan() || speed > limit || !world.particles().position[fastest.1].is_finite() {
+            return Err(self.blow_up(world, fastest.1, speed));
+        }
+
+        // exits and reinjection
+        for i in 0..world.len() {
+            let p = world.particles();
+            if p.state[i] != ParticleState::Active || !self.exit.has_left(p.position[i]) {
+                continue;
+            }
+            let at = p.position[i];
+            events.push(Event::Egress {
+                particle: i as u32,
+                position: at,
+            });
+            rebuild = true;
+            match self
+                .reinjection
+                .as_mut()
+                .and_then(|r| r.reinject(i, world, rng))
+            {
+                Some(pos) => {
+                    world.particles_mut().position[i] = pos;
+                    events.push(Event::Reentry {
+                        particle: i as u32,
+                        position: pos,
+                    });
+                }
+                None => {
+                    // out of the system: keep the grid consistent, queue it
+                    world.particles_mut().state[i] = ParticleState::Waiting;
+                    world.particles_mut().position[i] = at;
+                    self.waiting.push_back(i as u32);
+                    events.push(Event::Waiting { particle: i as u32 });
+                }
+            }
+        }
+
+        if rebuild || self.neighbors.stale(world) {
+            self.neighbors.build(world);
+        }
+        self.compute_accelerations(world);
+
+        // second half kick
+        let p = world.particles_mut();
+        for i in 0..p.len() {
+            if p.state[i] == ParticleState::Active {
+                p.velocity[i] += self.accel[i] * (0.5 * dt);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Accelerations from a brute-force loop over every pair and every boundary,
+/// independent of the Verlet list and the cell lists (for tests).
+pub fn brute_force_accelerations(
+    world: &World,
+    contact: &dyn ContactLaw,
+    gravity: f64,
+) -> Vec<DVec2> {
+    let p = world.particles();
+    let n = p.len();
+    let mut acc = vec![DVec2::ZERO; n];
+    let active = |i: usize| p.state[i] == ParticleState::Active;
+    for i in (0..n).filter(|&i| active(i)) {
+        for j in (i + 1..n).filter(|&j| active(j)) {
+            let d = p.position[i] - p.position[j];
+            let reach = p.radius[i] + p.radius[j];
+            let dist = d.length();
+            if dist < reach && dist > 0.0 {
+                let normal = d / dist;
+                let vn = (p.velocity[i] - p.velocity[j]).dot(normal);
+                let f = normal * contact.normal_force(reach - dist, reach, vn, 1.0);
+                acc[i] += f;
+                acc[j] -= f;
+            }
+        }
+        for b in world.scene().boundaries() {
+            let s = b.surface(p.position[i]);
+            let delta = p.radius[i] - s.distance;
+            if delta > 0.0 {
+                let vn = 2.0 * p.velocity[i].dot(s.normal);
+                acc[i] +=
+                    s.normal * contact.normal_force(2.0 * delta, p.diameter[i], vn, b.damping());
+            }
+        }
+    }
+    for i in (0..n).filter(|&i| active(i)) {
+        acc[i] = acc[i] / p.mass[i] - DVec2::new(0.0, gravity);
+    }
+    acc
+}
+
+impl<C: ?Sized + ContactLaw> MdDynamics<C> {
+    /// The accelerations the integrator uses now.
+    pub fn accelerations(&self) -> &[DVec2] {
+        &self.accel
+    }
+}
+
+/// Accelerations as the integrator computes them — Verlet list, cell lists
+/// for the walls — from the world's current state (for tests).
+pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<DVec2> {
+    let mut md =
+        MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, ExitRule::Never, None);
+    md.accel = vec![DVec2::ZERO; world.len()];
+    md.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
+    md.neighbors.build(world);
+    md.compute_accelerations(world);
+    md.accel
+}
