@@ -39,6 +39,16 @@ pub fn initial_world(loaded: &LoadedScenario, seed: u64) -> Result<World, FieldE
 /// A ready engine for run `seed`.
 pub fn engine(loaded: &LoadedScenario, seed: u64) -> discflow_core::Result<Engine> {
     let world = initial_world(loaded, seed)?;
+    engine_for(loaded, world, seed)
+}
+
+/// An engine running `loaded`'s model on a given world (for example one
+/// prepared by another engine).
+pub fn engine_for(
+    loaded: &LoadedScenario,
+    world: World,
+    seed: u64,
+) -> discflow_core::Result<Engine> {
     let mut reinjection = loaded.reinjection.clone();
     if let Some(r) = reinjection.as_mut() {
         r.setup(&loaded.scene)
