@@ -90,6 +90,32 @@ impl RunOutcome {
 /// How often (in steps) the engine reports progress and checks for a stop request.
 pub const PROGRESS_EVERY: u64 = 1024;
 
+/// Reports progress every [`PROGRESS_EVERY`] steps and checks for a stop request.
+struct Ticker<'a> {
+    pending: u64,
+    progress: &'a mut dyn FnMut(u64),
+    stop: Option<&'a AtomicBool>,
+}
+
+impl Ticker<'_> {
+    fn tick(&mut self) -> Result<()> {
+        self.pending += 1;
+        if self.pending == PROGRESS_EVERY {
+            self.flush(0);
+            if self.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                return Err(Error::Interrupted);
+            }
+        }
+        Ok(())
+    }
+
+    /// Reports what is pending, plus `skipped` steps that will not run.
+    fn flush(&mut self, skipped: u64) {
+        (self.progress)(self.pending + skipped);
+        self.pending = 0;
+    }
+}
+
 /// Runs one replica.
 pub struct Engine {
     /// The world being simulated.
@@ -156,24 +182,19 @@ impl Engine {
         progress: &mut dyn FnMut(u64),
         stop: Option<&AtomicBool>,
     ) -> Result<RunOutcome> {
-        let stopped = || stop.is_some_and(|s| s.load(Ordering::Relaxed));
         self.setup()?;
-        let mut pending = 0;
+        let mut ticker = Ticker {
+            pending: 0,
+            progress,
+            stop,
+        };
         for _ in 0..plan.warmup {
             self.events.clear();
             self.dynamics
                 .step(&mut self.world, &mut self.rng, &mut self.events)?;
-            pending += 1;
-            if pending == PROGRESS_EVERY {
-                progress(pending);
-                pending = 0;
-                if stopped() {
-                    return Err(Error::Interrupted);
-                }
-            }
+            ticker.tick()?;
         }
-        progress(pending);
-        pending = 0;
+        ticker.flush(0);
 
         for o in &mut self.observers {
             o.setup(&self.world, plan)?;
@@ -209,26 +230,13 @@ impl Engine {
                 }
                 o.observe(&self.world, &info);
             }
-            pending += 1;
-            if pending == PROGRESS_EVERY {
-                progress(pending);
-                pending = 0;
-                if stopped() {
-                    return Err(Error::Interrupted);
-                }
-            }
+            ticker.tick()?;
             if stopped_early {
                 break;
             }
         }
-        progress(
-            pending
-                + if stopped_early {
-                    plan.measure - steps
-                } else {
-                    0
-                },
-        );
+        // a replica stopped early reports the steps it will not run
+        ticker.flush(plan.measure - steps);
         longest_gap = longest_gap.max(steps - last_egress);
         let clogged = plan.clog_steps.is_some_and(|c| longest_gap > c);
         let mut results = Vec::with_capacity(self.observers.len());

@@ -56,16 +56,24 @@ impl LoadedScenario {
     }
 }
 
+/// Reads a scenario file: its name for messages and its text.
+pub fn read_file(path: &Path) -> Result<(String, String), ScenarioError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((file, text)),
+        Err(e) => Err(ScenarioError {
+            file,
+            location: None,
+            field: String::new(),
+            origin: None,
+            message: format!("cannot read the scenario file: {e}"),
+        }),
+    }
+}
+
 /// Reads and loads a scenario file.
 pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, ScenarioError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-        file: file.clone(),
-        location: None,
-        field: String::new(),
-        origin: None,
-        message: format!("cannot read the scenario file: {e}"),
-    })?;
+    let (file, text) = read_file(path)?;
     load_text(&file, &text, overrides)
 }
 

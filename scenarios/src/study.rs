@@ -202,14 +202,7 @@ impl Study {
         path: &std::path::Path,
         overrides: &[Override],
     ) -> Result<Self, ScenarioError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: file.clone(),
-            location: None,
-            field: String::new(),
-            origin: None,
-            message: format!("cannot read the scenario file: {e}"),
-        })?;
+        let (file, text) = load::read_file(path)?;
         Self::load_text(&file, &text, overrides)
     }
 
