@@ -151,7 +151,7 @@ fn bad_command_lines_fail_with_clear_messages() {
         ),
         (
             vec!["example", "nope"],
-            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper\n".into(),
+            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper, bench-hard-disc-070, bench-hard-disc-045, bench-md-box\n".into(),
         ),
         (
             vec!["plugins", "Nope"],

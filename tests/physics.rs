@@ -287,3 +287,70 @@ fn cell_lists_agree_with_brute_force_boundaries() {
         }
     }
 }
+
+#[test]
+fn periodic_hard_discs_never_overlap_across_the_edges() {
+    let loaded = load(include_str!("../scenarios/bench/hard-disc-070.toml"), &[]);
+    let box_ = loaded.scene.periodic().expect("a periodic box");
+    let mut engine = replica::engine(&loaded, 2).unwrap();
+    let mut crossed = 0;
+    let before: Vec<DVec2> = engine.world.particles().position.clone();
+    for _ in 0..4 {
+        engine.advance(250).unwrap();
+        check_world(&engine.world, 2048);
+        for x in &engine.world.particles().position {
+            assert!(box_.contains(*x), "{x} left the box");
+        }
+    }
+    // a brute-force minimum-image scan, independent of the grid
+    let p = engine.world.particles();
+    let size = box_.size();
+    for i in 0..p.len() {
+        for j in i + 1..p.len() {
+            let mut d = p.position[i] - p.position[j];
+            d.x -= size.x * (d.x / size.x).round();
+            d.y -= size.y * (d.y / size.y).round();
+            assert!(
+                d.length() >= 1.0,
+                "discs {i} and {j} overlap across an edge"
+            );
+        }
+        crossed += ((p.position[i] - before[i]).length() > 0.5 * size.x) as usize;
+    }
+    assert!(
+        crossed > 0,
+        "no disc crossed an edge: the wrap was not exercised"
+    );
+}
+
+#[test]
+fn uniform_disc_steps_fill_the_disc_uniformly() {
+    use discflow::models::UniformDisc;
+    let loaded = load(PAPER, &["particles.0.count=1"]);
+    let world = replica::initial_world(&loaded, 1).unwrap();
+    let mut proposal = UniformDisc { radius: 0.05 };
+    let mut rng = rng::stream(7, 7);
+    let n = 200_000;
+    let steps: Vec<DVec2> = (0..n)
+        .map(|_| proposal.propose(0, &world, &mut rng))
+        .collect();
+    let nf = n as f64;
+    let mean: DVec2 = steps.iter().copied().sum::<DVec2>() / nf;
+    let r2 = steps.iter().map(|s| s.length_squared()).sum::<f64>() / nf;
+    assert!(steps.iter().all(|s| s.length() <= 0.05));
+    assert!(
+        mean.length() < 5.0 * 0.05 / (2.0 * nf).sqrt(),
+        "drift {mean}"
+    );
+    // E|d|² = R²/2 for a uniform disc; its sd is R²/sqrt(12)
+    assert!(
+        (r2 / (0.05 * 0.05 / 2.0) - 1.0).abs() < 5.0 * (2.0 / 12f64.sqrt()) / nf.sqrt(),
+        "E|d|² {r2}"
+    );
+    // the fraction inside half the radius is 1/4
+    let inner = steps.iter().filter(|s| s.length() < 0.025).count() as f64 / nf;
+    assert!(
+        (inner - 0.25).abs() < 5.0 * (0.25 * 0.75 / nf).sqrt(),
+        "inner {inner}"
+    );
+}

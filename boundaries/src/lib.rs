@@ -6,6 +6,7 @@
 //! - [`DiscObstacle`]: one fixed disc (the paper's round obstacle);
 //! - [`FlatObstacle`]: three fixed discs side by side;
 //! - [`Lid`]: a damped horizontal wall (MD `J_i` runs);
+//! - [`PeriodicBox`], [`WalledBox`]: the benchmark containers;
 //! - [`BelowLine`]: an exit line;
 //! - [`TopWindow`]: reinjection at the top border (Monte Carlo);
 //! - [`ShiftUp`]: reinjection by a vertical shift (molecular dynamics).
@@ -15,11 +16,15 @@ pub mod disc_obstacle;
 pub mod flat_obstacle;
 pub mod hopper;
 pub mod lid;
+pub mod periodic_box;
 pub mod shift_up;
 pub mod top_window;
+pub mod walled_box;
 
 pub use lid::Lid;
+pub use periodic_box::PeriodicBox;
 pub use shift_up::ShiftUp;
+pub use walled_box::WalledBox;
 
 pub use below_line::BelowLine;
 pub use disc_obstacle::DiscObstacle;

@@ -86,6 +86,12 @@ pub trait Boundary: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
         1.0
     }
 
+    /// `Some(box)` when this boundary makes space periodic: positions wrap
+    /// around the box and distances take the minimum image. At most one.
+    fn periodic(&self) -> Option<Aabb> {
+        None
+    }
+
     /// `Some` when this boundary is the system's container.
     fn container(&self) -> Option<Container> {
         None

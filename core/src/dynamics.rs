@@ -71,4 +71,9 @@ pub trait Dynamics: Send {
 
     /// Advances one step.
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()>;
+
+    /// Heap memory held by the dynamics (for `discflow bench`).
+    fn heap_bytes(&self) -> usize {
+        0
+    }
 }

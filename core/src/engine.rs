@@ -153,6 +153,11 @@ impl Engine {
         Ok(())
     }
 
+    /// Heap memory of the world and the dynamics.
+    pub fn heap_bytes(&self) -> usize {
+        self.world.heap_bytes() + self.dynamics.heap_bytes()
+    }
+
     /// Advances `n` steps without measuring (for tools and benchmarks).
     pub fn advance(&mut self, n: u64) -> Result<()> {
         self.setup()?;

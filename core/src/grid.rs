@@ -11,6 +11,10 @@
 //! Points outside the grid's area are clamped into the border cells. Clamping
 //! never separates two points that are closer than one cell, so queries stay
 //! exact; the border cells just get busier.
+//!
+//! A periodic grid ([`CellGrid::periodic`]) tiles its box exactly, wraps the
+//! neighbour cells around the edges and measures distances by the minimum
+//! image.
 
 use glam::DVec2;
 
@@ -44,12 +48,40 @@ const EMPTY: Slot = Slot {
     id: NONE,
 };
 
+/// The lengths of a periodic box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periodic {
+    /// Box size.
+    pub size: DVec2,
+    half: DVec2,
+}
+
+impl Periodic {
+    /// The minimum image of a separation shorter than 1.5 box lengths.
+    #[inline(always)]
+    pub fn image(&self, mut d: DVec2) -> DVec2 {
+        // branches, not `round`: baseline x86-64 has no rounding instruction
+        if d.x > self.half.x {
+            d.x -= self.size.x;
+        } else if d.x < -self.half.x {
+            d.x += self.size.x;
+        }
+        if d.y > self.half.y {
+            d.y -= self.size.y;
+        } else if d.y < -self.half.y {
+            d.y += self.size.y;
+        }
+        d
+    }
+}
+
 /// The grid. Owned by a [`crate::World`], kept in step with its particles.
 #[derive(Debug, Clone)]
 pub struct CellGrid {
     origin: DVec2,
-    cell: f64,
-    inv_cell: f64,
+    cell: DVec2,
+    inv_cell: DVec2,
+    periodic: Option<Periodic>,
     nx: i32,
     ny: i32,
     capacity: usize,
@@ -71,8 +103,9 @@ impl CellGrid {
         let cells = (nx * ny) as usize;
         Self {
             origin: area.min,
-            cell,
-            inv_cell: 1.0 / cell,
+            cell: DVec2::splat(cell),
+            inv_cell: DVec2::splat(1.0 / cell),
+            periodic: None,
             nx,
             ny,
             capacity,
@@ -82,9 +115,58 @@ impl CellGrid {
         }
     }
 
-    /// Side of a cell.
+    /// A periodic grid over the box `area`: cells of sides at least `cell`
+    /// that tile it exactly, at least three along each side (else a disc
+    /// would meet its own images); `Err` says why not.
+    pub fn periodic(area: Aabb, cell: f64, n: usize) -> Result<Self, String> {
+        let size = area.size();
+        let nx = (size.x / cell).floor() as i32;
+        let ny = (size.y / cell).floor() as i32;
+        if nx < 3 || ny < 3 {
+            return Err(format!(
+                "a periodic box of {} x {} is too small: it must be at least 3 x {cell} on each side",
+                size.x, size.y
+            ));
+        }
+        let (nx, ny) = (nx.min(1 << 14), ny.min(1 << 14));
+        let cell = DVec2::new(size.x / nx as f64, size.y / ny as f64);
+        let capacity = 4;
+        let cells = (nx * ny) as usize;
+        Ok(Self {
+            origin: area.min,
+            cell,
+            inv_cell: DVec2::ONE / cell,
+            periodic: Some(Periodic {
+                size,
+                half: 0.5 * size,
+            }),
+            nx,
+            ny,
+            capacity,
+            count: vec![0; cells],
+            slots: vec![EMPTY; cells * capacity],
+            home: vec![NONE; n],
+        })
+    }
+
+    /// Shortest side of a cell.
     pub fn cell_size(&self) -> f64 {
-        self.cell
+        self.cell.x.min(self.cell.y)
+    }
+
+    /// The periodic box, if the grid is periodic.
+    pub fn periodicity(&self) -> Option<&Periodic> {
+        self.periodic.as_ref()
+    }
+
+    /// The separation `d` as the grid measures it: the minimum image in a
+    /// periodic box, `d` itself otherwise.
+    #[inline(always)]
+    pub fn image(&self, d: DVec2) -> DVec2 {
+        match &self.periodic {
+            Some(p) => p.image(d),
+            None => d,
+        }
     }
 
     /// Number of cells along x and y.
@@ -97,7 +179,7 @@ impl CellGrid {
         let min = self.origin + DVec2::new(ix as f64, iy as f64) * self.cell;
         Aabb {
             min,
-            max: min + DVec2::splat(self.cell),
+            max: min + self.cell,
         }
     }
 
@@ -114,16 +196,27 @@ impl CellGrid {
         (ix as u32) < self.nx as u32 && (iy as u32) < self.ny as u32
     }
 
-    /// Coordinates clamped into the grid.
+    /// Coordinates clamped into the grid (wrapped around, when periodic).
     #[inline(always)]
     pub fn clamp(&self, (ix, iy): (i32, i32)) -> (i32, i32) {
-        (ix.clamp(0, self.nx - 1), iy.clamp(0, self.ny - 1))
+        if self.periodic.is_some() {
+            (ix.rem_euclid(self.nx), iy.rem_euclid(self.ny))
+        } else {
+            (ix.clamp(0, self.nx - 1), iy.clamp(0, self.ny - 1))
+        }
     }
 
     /// Linear index of (clamped) cell coordinates.
     #[inline(always)]
     pub fn index(&self, (ix, iy): (i32, i32)) -> usize {
         (iy * self.nx + ix) as usize
+    }
+
+    /// Heap memory of the grid.
+    pub fn heap_bytes(&self) -> usize {
+        self.count.capacity() * 4
+            + self.slots.capacity() * std::mem::size_of::<Slot>()
+            + self.home.capacity() * 4
     }
 
     /// Whether particle `id` is in the grid.
@@ -222,6 +315,9 @@ impl CellGrid {
     /// grid other than `exclude`: `|pos - p_j| < radius + r_j`.
     #[inline(always)]
     pub fn overlaps_any(&self, pos: DVec2, radius: f64, exclude: u32) -> bool {
+        if let Some(per) = &self.periodic {
+            return self.overlaps_any_periodic(pos, radius, exclude, per);
+        }
         let (cx, cy) = self.clamp(self.raw_coords(pos));
         let x0 = (cx - 1).max(0);
         let x1 = (cx + 1).min(self.nx - 1);
@@ -245,11 +341,43 @@ impl CellGrid {
         false
     }
 
+    #[inline(never)]
+    fn overlaps_any_periodic(&self, pos: DVec2, radius: f64, exclude: u32, per: &Periodic) -> bool {
+        let (cx, cy) = self.clamp(self.raw_coords(pos));
+        for dy in -1..=1 {
+            let iy = (cy + dy).rem_euclid(self.ny);
+            for dx in -1..=1 {
+                let ix = (cx + dx).rem_euclid(self.nx);
+                for s in self.cell_slots(self.index((ix, iy))) {
+                    let d = per.image(pos - s.pos);
+                    let reach = radius + s.radius;
+                    if d.length_squared() < reach * reach && s.id != exclude {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Calls `f` for every particle in the 3 × 3 block of cells around `pos`
-    /// (a superset of those within one cell size of it).
+    /// (a superset of those within one cell size of it; in a periodic grid
+    /// the block wraps around, and separations need [`CellGrid::image`]).
     #[inline]
     pub fn for_each_near(&self, pos: DVec2, mut f: impl FnMut(&Slot)) {
         let (cx, cy) = self.clamp(self.raw_coords(pos));
+        if self.periodic.is_some() {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let cell =
+                        self.index(((cx + dx).rem_euclid(self.nx), (cy + dy).rem_euclid(self.ny)));
+                    for s in self.cell_slots(cell) {
+                        f(s);
+                    }
+                }
+            }
+            return;
+        }
         for iy in (cy - 1).max(0)..=(cy + 1).min(self.ny - 1) {
             for ix in (cx - 1).max(0)..=(cx + 1).min(self.nx - 1) {
                 for s in self.cell_slots(self.index((ix, iy))) {
@@ -296,6 +424,23 @@ mod tests {
                 .any(|(i, p)| i != 3 && (q - *p).length() < 1.0);
             assert_eq!(g.overlaps_any(q, 0.5, 3), brute, "at {q}");
         }
+    }
+
+    #[test]
+    fn periodic_queries_see_across_the_edges() {
+        let area = Aabb::new(DVec2::new(0.0, 0.0), DVec2::new(10.0, 10.0));
+        let mut g = CellGrid::periodic(area, 1.0, 4).unwrap();
+        g.insert(0, DVec2::new(0.2, 5.0), 0.5);
+        g.insert(1, DVec2::new(5.0, 9.9), 0.5);
+        assert!(g.overlaps_any(DVec2::new(9.5, 5.0), 0.5, 99), "across x");
+        assert!(g.overlaps_any(DVec2::new(5.0, 0.3), 0.5, 99), "across y");
+        assert!(!g.overlaps_any(DVec2::new(8.9, 5.0), 0.5, 99));
+        assert!(
+            g.overlaps_any(DVec2::new(10.3, 5.0), 0.5, 99),
+            "a point outside the box wraps"
+        );
+        assert!((g.image(DVec2::new(9.3, -9.0)) - DVec2::new(-0.7, 1.0)).length() < 1e-12);
+        assert!(CellGrid::periodic(area, 4.0, 1).is_err());
     }
 
     #[test]

@@ -38,6 +38,7 @@ pub struct Scene {
     boundaries: Vec<Box<dyn Boundary>>,
     container: Option<Container>,
     area: Aabb,
+    periodic: Option<Aabb>,
     cell: f64,
     requested_cell: f64,
     max_radius: f64,
@@ -109,14 +110,36 @@ impl Scene {
             ));
         };
         let cell = cell.max(max_diameter);
-        let area = area.expand(2.0 * cell);
-        let template = CellGrid::new(area, cell, 0);
+        let mut periodic = None;
+        for (i, b) in boundaries.iter().enumerate() {
+            if let Some(bx) = b.periodic() {
+                if periodic.is_some() {
+                    return Err(FieldError::new(
+                        format!("boundaries.{i}"),
+                        "a second periodic box; a scenario has at most one",
+                    ));
+                }
+                periodic = Some(bx);
+            }
+        }
+        let (area, template) = match periodic {
+            Some(bx) => {
+                let grid = CellGrid::periodic(bx, cell, 0)
+                    .map_err(|m| FieldError::new("boundaries", m))?;
+                (bx, grid)
+            }
+            None => {
+                let area = area.expand(2.0 * cell);
+                (area, CellGrid::new(area, cell, 0))
+            }
+        };
         let dims = template.dims();
         let max_radius = 0.5 * max_diameter;
         let mut scene = Scene {
             container: container.map(|(c, _)| c),
             boundaries,
             area,
+            periodic,
             cell: template.cell_size(),
             requested_cell: cell,
             max_radius,
@@ -177,7 +200,36 @@ impl Scene {
 
     /// An empty grid with this scene's layout, for `n` particles.
     pub fn new_grid(&self, n: usize) -> CellGrid {
-        CellGrid::new(self.area, self.requested_cell, n)
+        match self.periodic {
+            // validated in `Scene::new`
+            Some(bx) => CellGrid::periodic(bx, self.requested_cell, n)
+                .unwrap_or_else(|_| CellGrid::new(bx, self.requested_cell, n)),
+            None => CellGrid::new(self.area, self.requested_cell, n),
+        }
+    }
+
+    /// The periodic box, if space is periodic.
+    pub fn periodic(&self) -> Option<Aabb> {
+        self.periodic
+    }
+
+    /// `p` wrapped into the periodic box (`p` itself when not periodic).
+    #[inline(always)]
+    pub fn wrap(&self, mut p: DVec2) -> DVec2 {
+        if let Some(bx) = &self.periodic {
+            let size = bx.size();
+            if p.x < bx.min.x {
+                p.x += size.x;
+            } else if p.x >= bx.max.x {
+                p.x -= size.x;
+            }
+            if p.y < bx.min.y {
+                p.y += size.y;
+            } else if p.y >= bx.max.y {
+                p.y -= size.y;
+            }
+        }
+        p
     }
 
     /// All pieces.

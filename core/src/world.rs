@@ -101,14 +101,17 @@ impl World {
     /// Puts a waiting particle into the system at `p` (no overlap check).
     pub fn activate(&mut self, i: usize, p: DVec2) {
         debug_assert_eq!(self.particles.state[i], ParticleState::Waiting);
+        let p = self.scene.wrap(p);
         self.particles.position[i] = p;
         self.particles.state[i] = ParticleState::Active;
         self.grid.insert(i, p, self.particles.radius[i]);
     }
 
-    /// Moves an active particle to `p` (no overlap check).
+    /// Moves an active particle to `p` (no overlap check; wrapped into a
+    /// periodic box).
     #[inline(always)]
     pub fn move_to(&mut self, i: usize, p: DVec2) {
+        let p = self.scene.wrap(p);
         self.particles.position[i] = p;
         self.grid.relocate(i, p);
     }
@@ -131,6 +134,24 @@ impl World {
         }
     }
 
+    /// Heap memory of the particle store and the grid.
+    pub fn heap_bytes(&self) -> usize {
+        let p = &self.particles;
+        fn bytes<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        bytes(&p.position)
+            + bytes(&p.velocity)
+            + bytes(&p.diameter)
+            + bytes(&p.radius)
+            + bytes(&p.mass)
+            + bytes(&p.group)
+            + bytes(&p.n_no_hit)
+            + bytes(&p.n_hit)
+            + bytes(&p.state)
+            + self.grid.heap_bytes()
+    }
+
     /// Brute-force overlap scan, independent of the grid and the cell lists:
     /// the first overlapping pair of active particles, or particle and
     /// boundary, found. O(N²); for tests and `--check`.
@@ -148,7 +169,8 @@ impl World {
             }
             for &j in &active[k + 1..] {
                 let reach = p.radius[i] + p.radius[j];
-                if (p.position[i] - p.position[j]).length_squared() < reach * reach {
+                let d = self.grid.image(p.position[i] - p.position[j]);
+                if d.length_squared() < reach * reach {
                     return Some(Overlap::Pair(i, j));
                 }
             }

@@ -5,7 +5,7 @@
 //! - [`MonteCarlo`]: the position-update cycle of the Tetris-like model
 //!   (SPEC §2), built from a [`discflow_core::MoveProposal`] and a
 //!   [`discflow_core::AcceptanceRule`];
-//! - proposals: [`GaussianTetris`];
+//! - proposals: [`GaussianTetris`], [`UniformDisc`];
 //! - acceptance rules: [`HardCore`];
 //! - placements: [`RandomSequential`], [`Lattice`];
 //! - [`MolecularDynamics`]: frictionless soft discs (SPEC §3) with the
@@ -19,6 +19,7 @@ pub mod molecular_dynamics;
 pub mod monte_carlo;
 pub mod neighbor_list;
 pub mod random_sequential;
+pub mod uniform_disc;
 
 pub use lattice::Lattice;
 pub use linear_spring_dashpot::LinearSpringDashpot;
@@ -29,3 +30,4 @@ pub use gaussian_tetris::GaussianTetris;
 pub use hard_core::HardCore;
 pub use monte_carlo::{MonteCarlo, MonteCarloDynamics};
 pub use random_sequential::RandomSequential;
+pub use uniform_disc::UniformDisc;

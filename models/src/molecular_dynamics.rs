@@ -133,6 +133,7 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     neighbors: NeighborList,
     waiting: VecDeque<u32>,
     step: u64,
+    min_radius: f64,
 }
 
 impl<C: ?Sized + ContactLaw> MdDynamics<C> {
@@ -153,6 +154,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             neighbors: NeighborList::new(model.skin),
             waiting: VecDeque::new(),
             step: 0,
+            min_radius: f64::INFINITY,
         }
     }
 
@@ -169,12 +171,13 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         let acc = &mut self.accel;
         acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
         let (x, v, r) = (&p.position, &p.velocity, &p.radius);
+        let grid = world.grid();
         for i in 0..n {
             let (xi, vi, ri) = (x[i], v[i], r[i]);
             let mut fi = DVec2::ZERO;
             for &j in self.neighbors.of(i) {
                 let j = j as usize;
-                let d = xi - x[j];
+                let d = grid.image(xi - x[j]);
                 let reach = ri + r[j];
                 let r2 = d.length_squared();
                 if r2 < reach * reach && r2 > 0.0 {
@@ -194,7 +197,6 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             acc[i] += fi;
         }
         let scene = world.scene();
-        let grid = world.grid();
         for i in 0..n {
             if p.state[i] != ParticleState::Active {
                 continue;
@@ -245,6 +247,12 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         let n = world.len();
         self.accel = vec![DVec2::ZERO; n];
         self.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
+        self.min_radius = world
+            .particles()
+            .radius
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
         if !matches!(self.exit, ExitRule::Never) && self.reinjection.is_none() {
             return Err(FieldError::new(
                 "reinjection",
@@ -258,6 +266,10 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.neighbors.build(world);
         self.compute_accelerations(world);
         Ok(())
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.accel.capacity() * 16 + self.inv_mass.capacity() * 8 + self.neighbors.heap_bytes()
     }
 
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
@@ -286,15 +298,9 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         }
 
         // half kick and drift
-        let limit = 0.5
-            * world
-                .particles()
-                .radius
-                .iter()
-                .copied()
-                .fold(f64::INFINITY, f64::min)
-            / dt;
+        let limit = 0.5 * self.min_radius / dt;
         let mut fastest = (0.0f64, 0usize);
+        let scene = world.scene_arc().clone();
         {
             let p = world.particles_mut();
             for i in 0..p.len() {
@@ -303,7 +309,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
                 }
                 let v = p.velocity[i] + self.accel[i] * (0.5 * dt);
                 p.velocity[i] = v;
-                p.position[i] += v * dt;
+                p.position[i] = scene.wrap(p.position[i] + v * dt);
                 let s2 = v.length_squared();
                 if s2.is_nan() || s2 > fastest.0 {
                     fastest = (s2, i);
@@ -378,7 +384,7 @@ pub fn brute_force_accelerations(
     let active = |i: usize| p.state[i] == ParticleState::Active;
     for i in (0..n).filter(|&i| active(i)) {
         for j in (i + 1..n).filter(|&j| active(j)) {
-            let d = p.position[i] - p.position[j];
+            let d = world.grid().image(p.position[i] - p.position[j]);
             let reach = p.radius[i] + p.radius[j];
             let dist = d.length();
             if dist < reach && dist > 0.0 {

@@ -9,7 +9,7 @@ use discflow_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::{GaussianTetris, HardCore};
+use crate::{GaussianTetris, HardCore, UniformDisc};
 
 /// The Monte Carlo model: every cycle, each particle in a fresh random order
 /// gets one trial move from `proposal`, kept if `acceptance` agrees.
@@ -73,6 +73,11 @@ impl Model for MonteCarlo {
         // the same loop with a virtual call per trial.
         let proposal = (*self.proposal).as_any().downcast_ref::<GaussianTetris>();
         let acceptance = (*self.acceptance).as_any().downcast_ref::<HardCore>();
+        let disc = (*self.proposal).as_any().downcast_ref::<UniformDisc>();
+        if let (Some(p), Some(a)) = (disc, acceptance) {
+            let dynamics = MonteCarloDynamics::new(Box::new(*p), Box::new(*a), exit, reinjection);
+            return Ok(Box::new(dynamics));
+        }
         Ok(match (proposal, acceptance) {
             (Some(p), Some(a)) => Box::new(MonteCarloDynamics::new(
                 Box::new(*p),
@@ -214,6 +219,10 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
         }
         self.proposal.setup(world)?;
         self.acceptance.setup(world)
+    }
+
+    fn heap_bytes(&self) -> usize {
+        self.order.capacity() * 4 + self.skip.capacity() * 8 + self.waiting.capacity() * 4
     }
 
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {

@@ -50,7 +50,7 @@ impl NeighborList {
             grid.for_each_near(xi, |s| {
                 if s.id as usize > i {
                     let reach = ri + s.radius + skin;
-                    if (xi - s.pos).length_squared() < reach * reach {
+                    if grid.image(xi - s.pos).length_squared() < reach * reach {
                         list.push(s.id);
                     }
                 }
@@ -72,17 +72,25 @@ impl NeighborList {
             return true;
         }
         let limit = 0.25 * self.skin * self.skin;
+        let grid = world.grid();
         p.position
             .iter()
             .zip(&self.reference)
             .zip(&p.state)
-            .any(|((x, x0), s)| *s == ParticleState::Active && (*x - *x0).length_squared() > limit)
+            .any(|((x, x0), s)| {
+                *s == ParticleState::Active && grid.image(*x - *x0).length_squared() > limit
+            })
     }
 
     /// The neighbours `j > i` of particle `i`.
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Heap memory of the list.
+    pub fn heap_bytes(&self) -> usize {
+        self.start.capacity() * 4 + self.list.capacity() * 4 + self.reference.capacity() * 16
     }
 
     /// Number of pairs in the list.

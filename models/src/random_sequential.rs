@@ -66,7 +66,13 @@ impl Placement for RandomSequential {
             }
             let r = world.particles().radius[i];
             let (x0, x1) = (region.min.x, region.max.x);
-            let (y0, y1) = (region.min.y, region.max.y - r);
+            // below the top border by a radius, unless space is periodic
+            let top = if world.scene().periodic().is_some() {
+                0.0
+            } else {
+                r
+            };
+            let (y0, y1) = (region.min.y, region.max.y - top);
             if y1 < y0 {
                 return Err(FieldError::new(
                     "particles",

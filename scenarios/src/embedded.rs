@@ -4,12 +4,27 @@ const QUICKSTART: &str = include_str!("../quickstart.toml");
 const PAPER_HOPPER: &str = include_str!("../paper-hopper.toml");
 const BENCH_TETRIS: &str = include_str!("../bench/tetris-hopper.toml");
 const BENCH_MD: &str = include_str!("../bench/md-hopper.toml");
+const BENCH_DISC_070: &str = include_str!("../bench/hard-disc-070.toml");
+const BENCH_DISC_045: &str = include_str!("../bench/hard-disc-045.toml");
+const BENCH_MD_BOX: &str = include_str!("../bench/md-box.toml");
 
-const ALL: [(&str, &str); 4] = [
+const ALL: [(&str, &str); 7] = [
     ("quickstart", QUICKSTART),
     ("paper-hopper", PAPER_HOPPER),
     ("bench-tetris-hopper", BENCH_TETRIS),
     ("bench-md-hopper", BENCH_MD),
+    ("bench-hard-disc-070", BENCH_DISC_070),
+    ("bench-hard-disc-045", BENCH_DISC_045),
+    ("bench-md-box", BENCH_MD_BOX),
+];
+
+/// The benchmark systems of `discflow bench`, by short name.
+pub const BENCHMARKS: [(&str, &str); 5] = [
+    ("hard-disc-070", "bench-hard-disc-070"),
+    ("hard-disc-045", "bench-hard-disc-045"),
+    ("tetris-hopper", "bench-tetris-hopper"),
+    ("md-box", "bench-md-box"),
+    ("md-hopper", "bench-md-hopper"),
 ];
 
 /// The text of an embedded scenario.

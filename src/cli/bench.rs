@@ -1,99 +1,145 @@
-//! `discflow bench`: throughput of the inner loops, one thread.
+//! `discflow bench`: throughput of the inner loops — one thread, all
+//! threads, and how the cost per particle scales with N.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use clap::Args;
+use discflow_core::engine::Engine;
 use discflow_core::rng::run_seed;
-use discflow_scenarios::{LoadedScenario, Override, replica};
+use discflow_scenarios::{LoadedScenario, Override, embedded, replica};
 
 use super::{Failure, ScenarioArgs};
 
 #[derive(Debug, Args)]
 pub(super) struct BenchArgs {
-    /// A scenario to time instead of the built-in benchmarks.
+    /// A scenario to time instead of the built-in benchmark systems.
     scenario: Option<PathBuf>,
-    /// Which built-in benchmark: tetris (the paper hopper, Monte Carlo), md
-    /// (the paper hopper, molecular dynamics), all.
-    #[arg(long, default_value = "all", value_parser = ["tetris", "md", "all"])]
+    /// Built-in system: hard-disc-070, hard-disc-045, tetris-hopper, md-box,
+    /// md-hopper, or all.
+    #[arg(long, default_value = "all")]
     system: String,
-    /// Timed steps per repetition (default: the scenario's run.measure).
+    /// Timed steps (cycles or MD steps) per repetition (default: the
+    /// scenario's run.measure).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-    cycles: Option<u64>,
-    /// Timed repetitions; the median is reported.
+    steps: Option<u64>,
+    /// Timed repetitions on one thread; the median is reported.
     #[arg(long, value_name = "N", default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     repeat: u32,
+    /// Threads for the sweep-throughput figure (default: all cores; 1 skips it).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    threads: Option<u32>,
+    /// Also print the cost per particle for N = 512 ... 32768.
+    #[arg(long)]
+    scaling: bool,
     #[command(flatten)]
     common: ScenarioArgs,
 }
 
 pub(super) fn bench(args: BenchArgs) -> Result<(), Failure> {
-    let names: Vec<&str> = match (&args.scenario, args.system.as_str()) {
-        (Some(_), _) => vec![""],
-        (None, "tetris") => vec!["bench-tetris-hopper"],
-        (None, "md") => vec!["bench-md-hopper"],
-        _ => vec!["bench-tetris-hopper", "bench-md-hopper"],
+    let systems: Vec<&str> = if args.scenario.is_some() {
+        vec![""]
+    } else if args.system == "all" {
+        embedded::BENCHMARKS.iter().map(|b| b.1).collect()
+    } else {
+        match embedded::BENCHMARKS.iter().find(|b| b.0 == args.system) {
+            Some(b) => vec![b.1],
+            None => {
+                let names: Vec<&str> = embedded::BENCHMARKS.iter().map(|b| b.0).collect();
+                return Err(Failure::input(format!(
+                    "--system {}: no such benchmark; known: {}, all",
+                    args.system,
+                    names.join(", ")
+                )));
+            }
+        }
     };
-    for name in names {
+    let threads = args
+        .threads
+        .map(|t| t as usize)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    for name in systems {
         let loaded = args.common.system(args.scenario.as_deref(), name)?;
-        one(&args, &loaded)?;
+        let overrides = args.common.overrides()?;
+        system(&args, &loaded, &overrides, threads)?;
+    }
+    if args.scaling {
+        scaling(&args)?;
     }
     Ok(())
 }
 
-fn one(args: &BenchArgs, loaded: &LoadedScenario) -> Result<(), Failure> {
-    let model = loaded.scenario.model.typetag_name();
-    let md = model == "MolecularDynamics";
-    let (unit, what) = if md {
+fn is_md(loaded: &LoadedScenario) -> bool {
+    loaded.scenario.model.typetag_name() == "MolecularDynamics"
+}
+
+fn unit(loaded: &LoadedScenario) -> (&'static str, &'static str) {
+    if is_md(loaded) {
         ("particle-steps", "steps")
     } else {
         ("trial moves", "cycles")
-    };
-    let steps = args.cycles.unwrap_or(loaded.plan.measure);
-    let seed = run_seed(loaded.scenario.seed, 0, 0);
+    }
+}
+
+/// An engine after the warm-up. Molecular dynamics warms up at 10 × dt:
+/// the lattice must collapse into a pile before timing means anything.
+fn warm(loaded: &LoadedScenario, overrides: &[Override], seed: u64) -> Result<Engine, Failure> {
     let fail = |e: discflow_core::Error| Failure::input(format!("{}: {e}", loaded.source.file));
-    // Molecular dynamics warms up at 10 × dt: the lattice must collapse into a
-    // pile before the timing means anything.
-    let warm = if md {
+    if is_md(loaded) {
         let dt = loaded.plan.step_time;
-        let mut overrides = args.common.overrides()?;
-        overrides.push(Override::from_option(
+        let mut faster = overrides.to_vec();
+        faster.push(Override::from_option(
             "bench warm-up",
             "model.dt",
             toml::Value::Float(10.0 * dt),
         ));
-        let text = &loaded.source.text;
-        let fast = discflow_scenarios::load_text(&loaded.source.file, text, &overrides)
+        let fast = discflow_scenarios::load_text(&loaded.source.file, &loaded.source.text, &faster)
             .map_err(Failure::input)?;
         let mut e = replica::engine(&fast, seed).map_err(fail)?;
         e.advance(fast.plan.warmup).map_err(Failure::run)?;
-        replica::engine_for(loaded, e.world, seed).map_err(fail)?
+        replica::engine_for(loaded, e.world, seed).map_err(fail)
     } else {
         let mut e = replica::engine(loaded, seed).map_err(fail)?;
         e.advance(loaded.plan.warmup).map_err(Failure::run)?;
-        e
-    };
-    let mut engine = warm;
+        Ok(e)
+    }
+}
+
+/// Work units per second of `engine` over `steps` steps.
+fn rate(engine: &mut Engine, steps: u64) -> Result<f64, Failure> {
+    let start = Instant::now();
+    engine.advance(steps).map_err(Failure::run)?;
+    let secs = start.elapsed().as_secs_f64();
+    Ok((engine.world.particles().active_count() as u64 * steps) as f64 / secs)
+}
+
+fn system(
+    args: &BenchArgs,
+    loaded: &LoadedScenario,
+    overrides: &[Override],
+    threads: usize,
+) -> Result<(), Failure> {
+    let (unit, what) = unit(loaded);
+    let steps = args.steps.unwrap_or(loaded.plan.measure);
+    let seed = run_seed(loaded.scenario.seed, 0, 0);
+    let mut engine = warm(loaded, overrides, seed)?;
+    let n = engine.world.len();
     eprintln!(
-        "{}: {} discs, warm-up {} {}s, then {} × {steps} timed {what} on one thread",
+        "{}: {n} discs, warm-up {} {}s, then {} × {steps} timed {what}",
         loaded.scenario.name,
-        engine.world.len(),
         loaded.scenario.run.warmup,
         loaded.scenario.model.time_unit(),
         args.repeat
     );
     let mut rates = Vec::new();
     for _ in 0..args.repeat {
-        let start = Instant::now();
-        engine.advance(steps).map_err(Failure::run)?;
-        let secs = start.elapsed().as_secs_f64();
-        let work = (engine.world.particles().active_count() as u64 * steps) as f64;
-        rates.push(work / secs);
+        rates.push(rate(&mut engine, steps)?);
     }
     rates.sort_by(f64::total_cmp);
     let median = rates[rates.len() / 2];
+    let bytes = engine.heap_bytes() as f64 / n as f64;
     println!(
-        "{}: {:.2} M {unit}/s on one thread ({:.1} ns each; median of {}, range {:.2}–{:.2} M/s)",
+        "{}: {:.2} M {unit}/s on one thread ({:.1} ns each; median of {}, range {:.2}–{:.2} M/s); {bytes:.0} bytes per particle",
         loaded.scenario.name,
         median / 1e6,
         1e9 / median,
@@ -101,5 +147,111 @@ fn one(args: &BenchArgs, loaded: &LoadedScenario) -> Result<(), Failure> {
         rates[0] / 1e6,
         rates[rates.len() - 1] / 1e6
     );
+    if threads > 1 {
+        // a sweep: independent replicas, one per thread, all at once
+        let engines: Vec<Result<Engine, Failure>> = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..threads)
+                .map(|t| {
+                    s.spawn(move || {
+                        warm(
+                            loaded,
+                            overrides,
+                            run_seed(loaded.scenario.seed, 0, t as u64),
+                        )
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err(Failure::run("a benchmark thread panicked")))
+                })
+                .collect()
+        });
+        let mut engines = engines.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let start = Instant::now();
+        let done: Vec<Result<(), Failure>> = std::thread::scope(|s| {
+            let handles: Vec<_> = engines
+                .iter_mut()
+                .map(|e| s.spawn(move || e.advance(steps).map_err(Failure::run)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join()
+                        .unwrap_or_else(|_| Err(Failure::run("a benchmark thread panicked")))
+                })
+                .collect()
+        });
+        let secs = start.elapsed().as_secs_f64();
+        done.into_iter().collect::<Result<Vec<_>, _>>()?;
+        let total = (threads * n) as f64 * steps as f64 / secs;
+        println!(
+            "{}: {:.2} M {unit}/s on {threads} threads (a sweep of {threads} replicas), parallel efficiency {:.0}%",
+            loaded.scenario.name,
+            total / 1e6,
+            100.0 * total / (threads as f64 * median)
+        );
+    }
+    Ok(())
+}
+
+/// Cost per particle against N for the periodic hard discs at 0.70 (Monte
+/// Carlo) and the settling box (molecular dynamics), each system scaled at
+/// constant density.
+fn scaling(args: &BenchArgs) -> Result<(), Failure> {
+    let sizes = [512usize, 1024, 2048, 4096, 8192, 16384, 32768];
+    println!("\ncost per particle against N (one thread, constant density):");
+    println!("{:<34}{}", "N", sizes.map(|n| format!("{n:>8}")).join(""));
+    for (name, label) in [
+        ("bench-hard-disc-070", "hard discs 0.70: ns per trial"),
+        ("bench-md-box", "MD box: ns per particle-step"),
+    ] {
+        let mut row = Vec::new();
+        for &n in &sizes {
+            let base = discflow_scenarios::load_embedded(name, &[]).map_err(Failure::input)?;
+            let scale = (n as f64 / 2048.0).sqrt();
+            let mut set = vec![format!("particles.0.count={n}")];
+            if is_md(&base) {
+                set.push(format!("boundaries.0.width={}", 83.0 * scale));
+                set.push(format!("boundaries.0.height={}", 40.0 * scale));
+                set.push("run.warmup=300".to_string());
+            } else {
+                let side = (n as f64 * std::f64::consts::FRAC_PI_4 / 0.70).sqrt();
+                let k = (n as f64).sqrt().ceil();
+                set.push(format!("boundaries.0.width={side}"));
+                set.push(format!("boundaries.0.height={side}"));
+                set.push(format!("placement.spacing={}", side / k));
+                set.push("run.warmup=200".to_string());
+            }
+            let overrides: Vec<Override> = set
+                .iter()
+                .map(|s| Override::parse(s))
+                .collect::<Result<_, _>>()
+                .map_err(Failure::input)?;
+            let loaded =
+                discflow_scenarios::load_embedded(name, &overrides).map_err(Failure::input)?;
+            let mut engine = warm(&loaded, &overrides, 1)?;
+            // about 2e7 units of work per measurement
+            let steps = (2e7 / n as f64).ceil() as u64;
+            let mut rates: Vec<f64> = (0..args.repeat.max(3))
+                .map(|_| rate(&mut engine, steps))
+                .collect::<Result<_, _>>()?;
+            rates.sort_by(f64::total_cmp);
+            row.push(1e9 / rates[rates.len() / 2]);
+        }
+        let (lo, hi) = row
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(*v), b.max(*v)));
+        println!(
+            "{label:<34}{}   (largest / smallest: {:.2})",
+            row.iter()
+                .map(|v| format!("{v:>8.1}"))
+                .collect::<Vec<_>>()
+                .join(""),
+            hi / lo
+        );
+    }
     Ok(())
 }
