@@ -223,3 +223,35 @@ fn plugins_lists_every_builtin_with_an_example() {
         "{shown}"
     );
 }
+
+#[test]
+fn bench_reports_a_rate_and_rejects_unknown_systems() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = discflow(
+        dir.path(),
+        &[
+            "bench",
+            "--system",
+            "tetris-hopper",
+            "--steps",
+            "20",
+            "--repeat",
+            "1",
+            "--threads",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.starts_with("bench-tetris-hopper: ") && out.contains(" M trial moves/s on one thread"),
+        "{out}"
+    );
+    assert!(out.contains("bytes per particle"), "{out}");
+    let bad = discflow(dir.path(), &["bench", "--system", "nope"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(
+        stderr(&bad),
+        "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, all\n"
+    );
+}

@@ -289,6 +289,7 @@ fn cell_lists_agree_with_brute_force_boundaries() {
 }
 
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn periodic_hard_discs_never_overlap_across_the_edges() {
     let loaded = load(include_str!("../scenarios/bench/hard-disc-070.toml"), &[]);
     let box_ = loaded.scene.periodic().expect("a periodic box");

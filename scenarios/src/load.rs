@@ -46,14 +46,6 @@ impl LoadedScenario {
     pub fn particle_count(&self) -> usize {
         self.scenario.particles.iter().map(|g| g.count).sum()
     }
-
-    /// The scenario as TOML, after overrides and with defaults filled in.
-    pub fn resolved_toml(&self) -> String {
-        toml::Value::try_from(&self.scenario)
-            .ok()
-            .and_then(|v| toml::to_string(&v).ok())
-            .unwrap_or_else(|| self.source.text.clone())
-    }
 }
 
 /// Reads a scenario file: its name for messages and its text.

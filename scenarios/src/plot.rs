@@ -348,7 +348,7 @@ impl Figure for FlowFigure<'_> {
                 .iter()
                 .map(|(x, i)| (*x, y_of(&summary.points[*i], normalized)))
                 .collect();
-            let main_name = if normalized { "J_a/J_o" } else { "J_a" };
+            let main_name = if normalized { "J_a/J_o" } else { "J" };
             let label = if g.label.is_empty() {
                 main_name.to_string()
             } else {

@@ -41,7 +41,7 @@ enum Command {
     Run(RunArgs),
     /// Validate a scenario without running it.
     Check(CheckArgs),
-    /// Time the Monte Carlo inner loop: trial moves per second on one thread.
+    /// Time the inner loops: trial moves or particle-steps per second, one thread and all.
     Bench(bench::BenchArgs),
     /// List the plugins a scenario can name, or show one with its fields.
     Plugins {

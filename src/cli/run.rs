@@ -153,7 +153,12 @@ pub(super) fn print_summary(study: &Study, summary: &Summary) {
         rows.push(row);
     }
     for (k, r) in summary.references.iter().enumerate() {
-        let params: Vec<String> = r.params.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        let params: Vec<String> = r
+            .params
+            .iter()
+            .filter(|(k, _)| summary.sweep.contains(k))
+            .map(|(k, v)| format!("{k} = {v}"))
+            .collect();
         println!(
             "reference {k} (J_o{}): {} per {unit} ({} replicas, {} clogged)",
             if params.is_empty() {
