@@ -16,11 +16,16 @@
 //! Run a scenario from Rust:
 //!
 //! ```no_run
-//! use discflow::scenarios::{self, ProgressMode, RunOptions};
+//! use discflow::scenarios::{ProgressMode, RunOptions, Study, runner};
 //!
-//! let loaded = scenarios::load_file("hopper.toml".as_ref(), &[]).expect("valid scenario");
-//! let opts = RunOptions { out: "results/hopper".into(), threads: None, progress: ProgressMode::Quiet };
-//! let summary = scenarios::runner::run(&loaded, &opts).expect("run");
+//! let study = Study::load_file("hopper.toml".as_ref(), &[]).expect("valid scenario");
+//! let opts = RunOptions {
+//!     out: "results/hopper".into(),
+//!     threads: None,
+//!     progress: ProgressMode::Quiet,
+//!     shard: None,
+//! };
+//! let summary = runner::run(&study, &opts).expect("run").expect("a whole study has a summary");
 //! println!("{:?}", summary.points[0].flow_rate);
 //! ```
 

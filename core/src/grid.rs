@@ -22,6 +22,29 @@ use crate::geometry::Aabb;
 
 const NONE: u32 = u32::MAX;
 
+/// `i` wrapped into `0..n` (no integer division: the hot path calls this a
+/// dozen times per query). Exact for `-n <= i < 2n`, else falls back.
+#[inline(always)]
+fn wrap_index(i: i32, n: i32) -> i32 {
+    if i < 0 {
+        if i >= -n { i + n } else { i.rem_euclid(n) }
+    } else if i >= n {
+        if i < 2 * n { i - n } else { i.rem_euclid(n) }
+    } else {
+        i
+    }
+}
+
+/// The three cells `c - 1, c, c + 1` of a periodic row (`0 <= c < n`, `n >= 3`).
+#[inline(always)]
+fn neighbours(c: i32, n: i32) -> [i32; 3] {
+    [
+        if c == 0 { n - 1 } else { c - 1 },
+        c,
+        if c == n - 1 { 0 } else { c + 1 },
+    ]
+}
+
 /// `x.floor() as i32` without the libm call that baseline x86-64 (no
 /// SSE4.1 `roundsd`) makes for `floor`; saturates like `as`.
 #[inline(always)]
@@ -85,6 +108,9 @@ pub struct CellGrid {
     nx: i32,
     ny: i32,
     capacity: usize,
+    /// `log2(capacity)`: the capacity is a power of two, so slot → cell is a
+    /// shift, not a division (the hot loop does it on every accepted move).
+    shift: u32,
     count: Vec<u32>,
     slots: Vec<Slot>,
     home: Vec<u32>,
@@ -109,6 +135,7 @@ impl CellGrid {
             nx,
             ny,
             capacity,
+            shift: capacity.trailing_zeros(),
             count: vec![0; cells],
             slots: vec![EMPTY; cells * capacity],
             home: vec![NONE; n],
@@ -143,6 +170,7 @@ impl CellGrid {
             nx,
             ny,
             capacity,
+            shift: capacity.trailing_zeros(),
             count: vec![0; cells],
             slots: vec![EMPTY; cells * capacity],
             home: vec![NONE; n],
@@ -200,7 +228,7 @@ impl CellGrid {
     #[inline(always)]
     pub fn clamp(&self, (ix, iy): (i32, i32)) -> (i32, i32) {
         if self.periodic.is_some() {
-            (ix.rem_euclid(self.nx), iy.rem_euclid(self.ny))
+            (wrap_index(ix, self.nx), wrap_index(iy, self.ny))
         } else {
             (ix.clamp(0, self.nx - 1), iy.clamp(0, self.ny - 1))
         }
@@ -241,7 +269,7 @@ impl CellGrid {
         if self.count[cell] as usize == self.capacity {
             self.grow();
         }
-        let slot = cell * self.capacity + self.count[cell] as usize;
+        let slot = (cell << self.shift) + self.count[cell] as usize;
         self.slots[slot] = Slot {
             pos,
             radius,
@@ -255,8 +283,8 @@ impl CellGrid {
     pub fn remove(&mut self, id: usize) {
         let slot = self.home[id] as usize;
         debug_assert_ne!(slot, NONE as usize, "particle {id} not in the grid");
-        let cell = slot / self.capacity;
-        let last = cell * self.capacity + self.count[cell] as usize - 1;
+        let cell = slot >> self.shift;
+        let last = (cell << self.shift) + self.count[cell] as usize - 1;
         if slot != last {
             let moved = self.slots[last];
             self.slots[slot] = moved;
@@ -268,11 +296,11 @@ impl CellGrid {
     }
 
     /// Moves particle `id` (in the grid) to `pos`.
-    #[inline]
+    #[inline(always)]
     pub fn relocate(&mut self, id: usize, pos: DVec2) {
         let slot = self.home[id] as usize;
         let cell = self.index(self.clamp(self.raw_coords(pos)));
-        if slot / self.capacity == cell {
+        if slot >> self.shift == cell {
             self.slots[slot].pos = pos;
         } else {
             let radius = self.slots[slot].radius;
@@ -296,6 +324,7 @@ impl CellGrid {
             .filter(|s| s.id != NONE)
             .collect();
         self.capacity *= 2;
+        self.shift += 1;
         self.count.fill(0);
         self.slots = vec![EMPTY; self.count.len() * self.capacity];
         self.home.fill(NONE);
@@ -307,7 +336,7 @@ impl CellGrid {
     /// The occupied slots of one cell.
     #[inline(always)]
     pub fn cell_slots(&self, cell: usize) -> &[Slot] {
-        let start = cell * self.capacity;
+        let start = cell << self.shift;
         &self.slots[start..start + self.count[cell] as usize]
     }
 
@@ -315,10 +344,54 @@ impl CellGrid {
     /// grid other than `exclude`: `|pos - p_j| < radius + r_j`.
     #[inline(always)]
     pub fn overlaps_any(&self, pos: DVec2, radius: f64, exclude: u32) -> bool {
+        self.overlaps_any_at(self.raw_coords(pos), pos, radius, exclude)
+    }
+
+    /// [`CellGrid::overlaps_any`] with the raw coordinates of `pos` already known.
+    #[inline(always)]
+    pub fn overlaps_any_at(&self, raw: (i32, i32), pos: DVec2, radius: f64, exclude: u32) -> bool {
+        let (ix, iy) = raw;
+        // Interior cells (the common case): the 3 x 3 block is inside the grid,
+        // needs no clamping, and in a periodic box no image either. (A grid
+        // narrower than 3 cells has no interior: `nx - 2` is then 0 or wraps,
+        // which the `min` turns into "never".)
+        let (inner_x, inner_y) = ((self.nx - 2).max(0) as u32, (self.ny - 2).max(0) as u32);
+        if ((ix - 1) as u32) < inner_x && ((iy - 1) as u32) < inner_y {
+            let centre = (iy * self.nx + ix) as usize;
+            let stride = self.nx as usize;
+            debug_assert!(centre + stride + 1 < self.count.len());
+            for row in [centre - stride, centre, centre + stride] {
+                for cell in row - 1..=row + 1 {
+                    // SAFETY: `ix` and `iy` are interior (checked above), so
+                    // every cell of the block exists; a cell's occupied slots
+                    // lie inside `slots` by construction (count <= capacity).
+                    let slots = unsafe {
+                        let count = *self.count.get_unchecked(cell) as usize;
+                        let start = cell << self.shift;
+                        self.slots.get_unchecked(start..start + count)
+                    };
+                    for s in slots {
+                        let d = pos - s.pos;
+                        let reach = radius + s.radius;
+                        if d.length_squared() < reach * reach && s.id != exclude {
+                            return true;
+                        }
+                    }
+                }
+            }
+            return false;
+        }
+        self.overlaps_any_edge(raw, pos, radius, exclude)
+    }
+
+    /// The 3 x 3 block of a cell on the edge of the grid: clamped, or wrapped
+    /// around with minimum images when periodic.
+    #[inline(never)]
+    fn overlaps_any_edge(&self, raw: (i32, i32), pos: DVec2, radius: f64, exclude: u32) -> bool {
         if let Some(per) = &self.periodic {
             return self.overlaps_any_periodic(pos, radius, exclude, per);
         }
-        let (cx, cy) = self.clamp(self.raw_coords(pos));
+        let (cx, cy) = self.clamp(raw);
         let x0 = (cx - 1).max(0);
         let x1 = (cx + 1).min(self.nx - 1);
         let y0 = (cy - 1).max(0);
@@ -327,7 +400,7 @@ impl CellGrid {
             let row = (iy * self.nx) as usize;
             for ix in x0..=x1 {
                 let cell = row + ix as usize;
-                let start = cell * self.capacity;
+                let start = cell << self.shift;
                 let end = start + self.count[cell] as usize;
                 for s in &self.slots[start..end] {
                     let d = pos - s.pos;
@@ -344,11 +417,13 @@ impl CellGrid {
     #[inline(never)]
     fn overlaps_any_periodic(&self, pos: DVec2, radius: f64, exclude: u32, per: &Periodic) -> bool {
         let (cx, cy) = self.clamp(self.raw_coords(pos));
-        for dy in -1..=1 {
-            let iy = (cy + dy).rem_euclid(self.ny);
-            for dx in -1..=1 {
-                let ix = (cx + dx).rem_euclid(self.nx);
-                for s in self.cell_slots(self.index((ix, iy))) {
+        let xs = neighbours(cx, self.nx);
+        for iy in neighbours(cy, self.ny) {
+            let row = (iy * self.nx) as usize;
+            for ix in xs {
+                let cell = row + ix as usize;
+                let start = cell << self.shift;
+                for s in &self.slots[start..start + self.count[cell] as usize] {
                     let d = per.image(pos - s.pos);
                     let reach = radius + s.radius;
                     if d.length_squared() < reach * reach && s.id != exclude {
@@ -367,11 +442,10 @@ impl CellGrid {
     pub fn for_each_near(&self, pos: DVec2, mut f: impl FnMut(&Slot)) {
         let (cx, cy) = self.clamp(self.raw_coords(pos));
         if self.periodic.is_some() {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let cell =
-                        self.index(((cx + dx).rem_euclid(self.nx), (cy + dy).rem_euclid(self.ny)));
-                    for s in self.cell_slots(cell) {
+            let xs = neighbours(cx, self.nx);
+            for iy in neighbours(cy, self.ny) {
+                for ix in xs {
+                    for s in self.cell_slots(self.index((ix, iy))) {
                         f(s);
                     }
                 }

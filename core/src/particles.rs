@@ -29,10 +29,11 @@ pub struct Particles {
     pub mass: Vec<f64>,
     /// The `[[particles]]` group each particle came from.
     pub group: Vec<u16>,
-    /// Consecutive accepted moves, `>= 0` (Tetris model, SPEC §2).
-    pub n_no_hit: Vec<i64>,
-    /// Minus the consecutive rejected moves, `<= 0` (Tetris model, SPEC §2).
-    pub n_hit: Vec<i64>,
+    /// The Tetris model's two counters (SPEC §2) in one number, since one of
+    /// them is always zero: `n_no_hit = max(streak, 0)` (consecutive accepted
+    /// moves), `n_hit = min(streak, 0)` (minus the consecutive rejected ones).
+    /// Read them with [`Particles::n_no_hit`] and [`Particles::n_hit`].
+    pub streak: Vec<i64>,
     /// Active or waiting.
     pub state: Vec<ParticleState>,
 }
@@ -51,8 +52,7 @@ impl Particles {
             diameter,
             mass,
             group,
-            n_no_hit: vec![0; n],
-            n_hit: vec![0; n],
+            streak: vec![0; n],
             state: vec![ParticleState::Active; n],
         }
     }
@@ -70,6 +70,30 @@ impl Particles {
     /// The largest diameter (0 when empty).
     pub fn max_diameter(&self) -> f64 {
         self.diameter.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// `n_no_hit` of particle `i`: consecutive accepted moves, `>= 0`.
+    #[inline(always)]
+    pub fn n_no_hit(&self, i: usize) -> i64 {
+        self.streak[i].max(0)
+    }
+
+    /// `n_hit` of particle `i`: minus the consecutive rejected moves, `<= 0`.
+    #[inline(always)]
+    pub fn n_hit(&self, i: usize) -> i64 {
+        self.streak[i].min(0)
+    }
+
+    /// An accepted move: `n_no_hit += 1`, `n_hit = 0`.
+    #[inline(always)]
+    pub fn record_accepted(&mut self, i: usize) {
+        self.streak[i] = self.streak[i].max(0) + 1;
+    }
+
+    /// A rejected move: `n_hit -= 1`, `n_no_hit = 0`.
+    #[inline(always)]
+    pub fn record_rejected(&mut self, i: usize) {
+        self.streak[i] = self.streak[i].min(0) - 1;
     }
 
     /// How many particles are active (inside the system).

@@ -65,6 +65,18 @@ pub fn uniform(rng: &mut SimRng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
+/// Two uniform floats in `[0, 1)` with 32 random bits each, from one draw
+/// (for steps of a few hundredths of a diameter, 2^-32 resolution is plenty).
+#[inline(always)]
+pub fn uniform_pair(rng: &mut SimRng) -> (f64, f64) {
+    let bits = rng.next_u64();
+    let scale = 1.0 / (1u64 << 32) as f64;
+    (
+        (bits >> 32) as f64 * scale,
+        (bits & 0xFFFF_FFFF) as f64 * scale,
+    )
+}
+
 /// A uniform float in `[lo, hi)`.
 #[inline]
 pub fn uniform_in(rng: &mut SimRng, lo: f64, hi: f64) -> f64 {

@@ -237,6 +237,12 @@ impl Scene {
         &self.all
     }
 
+    /// Whether the scene has any boundary pieces at all (a periodic box has none).
+    #[inline(always)]
+    pub fn has_pieces(&self) -> bool {
+        !self.all.is_empty()
+    }
+
     /// The pieces a disc at a point of raw grid coordinates `coords` can
     /// touch: that cell's list inside the grid, every piece outside it.
     #[inline(always)]

@@ -91,11 +91,13 @@ impl World {
     #[inline(always)]
     pub fn disc_overlaps(&self, p: DVec2, r: f64, exclude: u32) -> bool {
         let coords = self.grid.raw_coords(p);
-        let pieces = self.scene.pieces_near(coords);
-        if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
-            return true;
+        if self.scene.has_pieces() {
+            let pieces = self.scene.pieces_near(coords);
+            if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
+                return true;
+            }
         }
-        self.grid.overlaps_any(p, r, exclude)
+        self.grid.overlaps_any_at(coords, p, r, exclude)
     }
 
     /// Puts a waiting particle into the system at `p` (no overlap check).
@@ -146,8 +148,7 @@ impl World {
             + bytes(&p.radius)
             + bytes(&p.mass)
             + bytes(&p.group)
-            + bytes(&p.n_no_hit)
-            + bytes(&p.n_hit)
+            + bytes(&p.streak)
             + bytes(&p.state)
             + self.grid.heap_bytes()
     }

@@ -167,8 +167,7 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> MonteCarloDynamics<P,
             None => None,
         };
         let p = world.particles_mut();
-        p.n_no_hit[i] = 0;
-        p.n_hit[i] = 0;
+        p.streak[i] = 0;
         match spot {
             Some(pos) => {
                 if in_grid {
@@ -248,9 +247,7 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             let to = from + self.proposal.propose(i, world, rng);
             if self.acceptance.accept(i, from, to, world, rng) {
                 world.move_to(i, to);
-                let p = world.particles_mut();
-                p.n_no_hit[i] += 1;
-                p.n_hit[i] = 0;
+                world.particles_mut().record_accepted(i);
                 if self.exit.has_left(to) {
                     events.push(Event::Egress {
                         particle: i as u32,
@@ -261,9 +258,7 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
                     }
                 }
             } else {
-                let p = world.particles_mut();
-                p.n_hit[i] -= 1;
-                p.n_no_hit[i] = 0;
+                world.particles_mut().record_rejected(i);
             }
         }
         Ok(())

@@ -8,7 +8,8 @@ use serde::{Deserialize, Serialize};
 
 /// A displacement uniform in the disc of radius `radius`, no drift (the
 /// `Translate` move of hard-particle Monte Carlo codes). Drawn by rejection
-/// from the enclosing square: on average 4/π pairs of uniforms.
+/// from the enclosing square: on average 4/π draws, each giving both
+/// coordinates (32 bits each).
 ///
 /// ```toml
 /// proposal = { type = "UniformDisc", radius = 0.05 }
@@ -25,7 +26,8 @@ impl MoveProposal for UniformDisc {
     #[inline(always)]
     fn propose(&mut self, _i: usize, _world: &World, rng: &mut SimRng) -> DVec2 {
         loop {
-            let d = DVec2::new(rng::uniform(rng) * 2.0 - 1.0, rng::uniform(rng) * 2.0 - 1.0);
+            let (u, v) = rng::uniform_pair(rng);
+            let d = DVec2::new(2.0 * u - 1.0, 2.0 * v - 1.0);
             if d.length_squared() <= 1.0 {
                 return d * self.radius;
             }

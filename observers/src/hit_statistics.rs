@@ -77,7 +77,7 @@ impl Observer for HitStatistics {
         let p = world.particles();
         for i in 0..p.len() {
             if p.state[i] == ParticleState::Active && p.position[i].y < threshold {
-                let v = p.n_hit[i].unsigned_abs() as usize;
+                let v = p.n_hit(i).unsigned_abs() as usize;
                 if v >= self.dense.len() {
                     self.dense.resize(v + 1, 0);
                 }

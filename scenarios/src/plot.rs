@@ -612,7 +612,7 @@ pub fn snapshot(world: &World, title: &str, dir: &Path, stem: &str) -> Result<()
     }
     let mut streaks: Vec<f64> = (0..p.len())
         .filter(|&i| p.state[i] == ParticleState::Active)
-        .map(|i| p.n_no_hit[i].max(-p.n_hit[i]) as f64)
+        .map(|i| p.streak[i].abs() as f64)
         .collect();
     streaks.sort_by(f64::total_cmp);
     let scale = streaks
@@ -699,7 +699,7 @@ impl Figure for SnapshotFigure<'_> {
                 (0..p.len())
                     .filter(|&i| p.state[i] == ParticleState::Active)
                     .map(|i| {
-                        let c = streak_colour(p.n_no_hit[i], p.n_hit[i], scale);
+                        let c = streak_colour(p.n_no_hit(i), p.n_hit(i), scale);
                         Circle::new(
                             (p.position[i].x, p.position[i].y),
                             radius(p.radius[i]),
