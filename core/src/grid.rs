@@ -22,6 +22,26 @@ use crate::geometry::Aabb;
 
 const NONE: u32 = u32::MAX;
 
+/// Whether a disc of `radius` at `pos` overlaps one of `slots` other than
+/// `exclude`; `image` maps a separation to the one to measure.
+#[inline(always)]
+fn any_overlap(
+    slots: &[Slot],
+    pos: DVec2,
+    radius: f64,
+    exclude: u32,
+    image: impl Fn(DVec2) -> DVec2,
+) -> bool {
+    for s in slots {
+        let d = image(pos - s.pos);
+        let reach = radius + s.radius;
+        if d.length_squared() < reach * reach && s.id != exclude {
+            return true;
+        }
+    }
+    false
+}
+
 /// `i` wrapped into `0..n` (no integer division: the hot path calls this a
 /// dozen times per query). Exact for `-n <= i < 2n`, else falls back.
 #[inline(always)]
@@ -125,21 +145,7 @@ impl CellGrid {
         let ny = ((size.y / cell).floor() as i32).clamp(1, 1 << 14);
         // stretch the cells to tile the area exactly (never below `cell`)
         let cell = (size.x / nx as f64).max(size.y / ny as f64).max(cell);
-        let capacity = 4;
-        let cells = (nx * ny) as usize;
-        Self {
-            origin: area.min,
-            cell: DVec2::splat(cell),
-            inv_cell: DVec2::splat(1.0 / cell),
-            periodic: None,
-            nx,
-            ny,
-            capacity,
-            shift: capacity.trailing_zeros(),
-            count: vec![0; cells],
-            slots: vec![EMPTY; cells * capacity],
-            home: vec![NONE; n],
-        }
+        Self::with_layout(area.min, DVec2::splat(cell), None, (nx, ny), n)
     }
 
     /// A periodic grid over the box `area`: cells of sides at least `cell`
@@ -157,16 +163,27 @@ impl CellGrid {
         }
         let (nx, ny) = (nx.min(1 << 14), ny.min(1 << 14));
         let cell = DVec2::new(size.x / nx as f64, size.y / ny as f64);
+        let periodic = Some(Periodic {
+            size,
+            half: 0.5 * size,
+        });
+        Ok(Self::with_layout(area.min, cell, periodic, (nx, ny), n))
+    }
+
+    fn with_layout(
+        origin: DVec2,
+        cell: DVec2,
+        periodic: Option<Periodic>,
+        (nx, ny): (i32, i32),
+        n: usize,
+    ) -> Self {
         let capacity = 4;
         let cells = (nx * ny) as usize;
-        Ok(Self {
-            origin: area.min,
+        Self {
+            origin,
             cell,
             inv_cell: DVec2::ONE / cell,
-            periodic: Some(Periodic {
-                size,
-                half: 0.5 * size,
-            }),
+            periodic,
             nx,
             ny,
             capacity,
@@ -174,7 +191,7 @@ impl CellGrid {
             count: vec![0; cells],
             slots: vec![EMPTY; cells * capacity],
             home: vec![NONE; n],
-        })
+        }
     }
 
     /// Shortest side of a cell.
@@ -370,12 +387,8 @@ impl CellGrid {
                         let start = cell << self.shift;
                         self.slots.get_unchecked(start..start + count)
                     };
-                    for s in slots {
-                        let d = pos - s.pos;
-                        let reach = radius + s.radius;
-                        if d.length_squared() < reach * reach && s.id != exclude {
-                            return true;
-                        }
+                    if any_overlap(slots, pos, radius, exclude, |d| d) {
+                        return true;
                     }
                 }
             }
@@ -399,15 +412,14 @@ impl CellGrid {
         for iy in y0..=y1 {
             let row = (iy * self.nx) as usize;
             for ix in x0..=x1 {
-                let cell = row + ix as usize;
-                let start = cell << self.shift;
-                let end = start + self.count[cell] as usize;
-                for s in &self.slots[start..end] {
-                    let d = pos - s.pos;
-                    let reach = radius + s.radius;
-                    if d.length_squared() < reach * reach && s.id != exclude {
-                        return true;
-                    }
+                if any_overlap(
+                    self.cell_slots(row + ix as usize),
+                    pos,
+                    radius,
+                    exclude,
+                    |d| d,
+                ) {
+                    return true;
                 }
             }
         }
@@ -421,14 +433,9 @@ impl CellGrid {
         for iy in neighbours(cy, self.ny) {
             let row = (iy * self.nx) as usize;
             for ix in xs {
-                let cell = row + ix as usize;
-                let start = cell << self.shift;
-                for s in &self.slots[start..start + self.count[cell] as usize] {
-                    let d = per.image(pos - s.pos);
-                    let reach = radius + s.radius;
-                    if d.length_squared() < reach * reach && s.id != exclude {
-                        return true;
-                    }
+                let slots = self.cell_slots(row + ix as usize);
+                if any_overlap(slots, pos, radius, exclude, |d| per.image(d)) {
+                    return true;
                 }
             }
         }
