@@ -377,19 +377,21 @@ impl CellGrid {
             let centre = (iy * self.nx + ix) as usize;
             let stride = self.nx as usize;
             debug_assert!(centre + stride + 1 < self.count.len());
-            for row in [centre - stride, centre, centre + stride] {
-                for cell in row - 1..=row + 1 {
-                    // SAFETY: `ix` and `iy` are interior (checked above), so
-                    // every cell of the block exists; a cell's occupied slots
-                    // lie inside `slots` by construction (count <= capacity).
-                    let slots = unsafe {
-                        let count = *self.count.get_unchecked(cell) as usize;
-                        let start = cell << self.shift;
-                        self.slots.get_unchecked(start..start + count)
-                    };
-                    if any_overlap(slots, pos, radius, exclude, |d| d) {
-                        return true;
-                    }
+            // SAFETY: `ix` and `iy` are interior (checked above), so every
+            // cell of the block exists; a cell's occupied slots lie inside
+            // `slots` by construction (count <= capacity).
+            let cell_slots = |cell: usize| unsafe {
+                let count = *self.count.get_unchecked(cell) as usize;
+                let start = cell << self.shift;
+                self.slots.get_unchecked(start..start + count)
+            };
+            // the centre row first: the nearest neighbours are most likely there
+            for row in [centre, centre - stride, centre + stride] {
+                if any_overlap(cell_slots(row), pos, radius, exclude, |d| d)
+                    || any_overlap(cell_slots(row - 1), pos, radius, exclude, |d| d)
+                    || any_overlap(cell_slots(row + 1), pos, radius, exclude, |d| d)
+                {
+                    return true;
                 }
             }
             return false;
@@ -409,9 +411,9 @@ impl CellGrid {
         let x1 = (cx + 1).min(self.nx - 1);
         let y0 = (cy - 1).max(0);
         let y1 = (cy + 1).min(self.ny - 1);
-        for iy in y0..=y1 {
+        for iy in y0..y1 + 1 {
             let row = (iy * self.nx) as usize;
-            for ix in x0..=x1 {
+            for ix in x0..x1 + 1 {
                 if any_overlap(
                     self.cell_slots(row + ix as usize),
                     pos,
@@ -459,8 +461,8 @@ impl CellGrid {
             }
             return;
         }
-        for iy in (cy - 1).max(0)..=(cy + 1).min(self.ny - 1) {
-            for ix in (cx - 1).max(0)..=(cx + 1).min(self.nx - 1) {
+        for iy in (cy - 1).max(0)..(cy + 2).min(self.ny) {
+            for ix in (cx - 1).max(0)..(cx + 2).min(self.nx) {
                 for s in self.cell_slots(self.index((ix, iy))) {
                     f(s);
                 }
