@@ -600,8 +600,23 @@ fn streak_colour(n_no_hit: i64, n_hit: i64, scale: f64) -> RGBColor {
     }
 }
 
+/// What the discs' colours show in a snapshot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Colouring {
+    /// The Tetris counters: red for `n_no_hit`, blue for `n_hit`.
+    Streak,
+    /// The speed (molecular dynamics).
+    Speed,
+}
+
 /// Draws a snapshot of `world` (paper Fig. 1b) into `<stem>.png` and `.svg`.
-pub fn snapshot(world: &World, title: &str, dir: &Path, stem: &str) -> Result<(), RunError> {
+pub fn snapshot(
+    world: &World,
+    title: &str,
+    colouring: Colouring,
+    dir: &Path,
+    stem: &str,
+) -> Result<(), RunError> {
     let scene = world.scene();
     let p = world.particles();
     let mut lo = scene.area().min;
@@ -610,22 +625,32 @@ pub fn snapshot(world: &World, title: &str, dir: &Path, stem: &str) -> Result<()
         lo = discflow_core::DVec2::new(c.region.min.x - 1.0, c.region.min.y - 2.0);
         hi = discflow_core::DVec2::new(c.region.max.x + 1.0, c.region.max.y + 2.0);
     }
+    let magnitude = |i: usize| match colouring {
+        Colouring::Streak => p.streak[i].abs() as f64,
+        Colouring::Speed => p.velocity[i].length(),
+    };
     let mut streaks: Vec<f64> = (0..p.len())
         .filter(|&i| p.state[i] == ParticleState::Active)
-        .map(|i| p.streak[i].abs() as f64)
+        .map(magnitude)
         .collect();
     streaks.sort_by(f64::total_cmp);
+    let floor = if colouring == Colouring::Streak {
+        1.0
+    } else {
+        1e-12
+    };
     let scale = streaks
         .get(streaks.len() * 95 / 100)
         .copied()
         .unwrap_or(1.0)
-        .max(1.0);
+        .max(floor);
     let plot_px = 760u32;
     let aspect = (hi.y - lo.y) / (hi.x - lo.x);
     let size = (plot_px + 190, (plot_px as f64 * aspect) as u32 + 90);
     let fig = SnapshotFigure {
         world,
         title,
+        colouring,
         lo,
         hi,
         scale,
@@ -637,6 +662,7 @@ pub fn snapshot(world: &World, title: &str, dir: &Path, stem: &str) -> Result<()
 struct SnapshotFigure<'a> {
     world: &'a World,
     title: &'a str,
+    colouring: Colouring,
     lo: discflow_core::DVec2,
     hi: discflow_core::DVec2,
     scale: f64,
@@ -648,6 +674,7 @@ impl Figure for SnapshotFigure<'_> {
         let SnapshotFigure {
             world,
             title,
+            colouring,
             lo,
             hi,
             scale,
@@ -655,9 +682,21 @@ impl Figure for SnapshotFigure<'_> {
         } = *self;
         let scene = world.scene();
         let p = world.particles();
+        // discs outside the frame (MD discs in flight above the top) are
+        // counted in the title, not drawn squashed onto its edge
+        let inside = |x: discflow_core::DVec2| x.cmpge(lo).all() && x.cmple(hi).all();
+        let outside = (0..p.len())
+            .filter(|&i| p.state[i] == ParticleState::Active && !inside(p.position[i]))
+            .count();
+        let title = if outside > 0 {
+            let discs = if outside == 1 { "disc" } else { "discs" };
+            format!("{title} ({outside} {discs} outside the frame)")
+        } else {
+            title.to_string()
+        };
         let (left, right) = root.split_horizontally(plot_px + 60);
         let mut chart = ChartBuilder::on(&left)
-            .caption(title, (FONT, 20))
+            .caption(&title, (FONT, 20))
             .margin(10)
             .x_label_area_size(30)
             .y_label_area_size(40)
@@ -697,9 +736,13 @@ impl Figure for SnapshotFigure<'_> {
         chart
             .draw_series(
                 (0..p.len())
-                    .filter(|&i| p.state[i] == ParticleState::Active)
+                    .filter(|&i| p.state[i] == ParticleState::Active && inside(p.position[i]))
                     .map(|i| {
-                        let c = streak_colour(p.n_no_hit(i), p.n_hit(i), scale);
+                        let c = match colouring {
+                            Colouring::Streak => streak_colour(p.n_no_hit(i), p.n_hit(i), scale),
+                            // speeds on the red half of the same scale
+                            Colouring::Speed => speed_colour(p.velocity[i].length(), scale),
+                        };
                         Circle::new(
                             (p.position[i].x, p.position[i].y),
                             radius(p.radius[i]),
@@ -708,11 +751,22 @@ impl Figure for SnapshotFigure<'_> {
                     }),
             )
             .map_err(|e| e.to_string())?;
-        colour_bar(&right, scale)
+        colour_bar(&right, scale, colouring)
     }
 }
 
-fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> DrawResult {
+fn speed_colour(speed: f64, scale: f64) -> RGBColor {
+    streak_colour((1000.0 * speed / scale).round() as i64, 0, 1000.0)
+}
+
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scale: f64,
+    colouring: Colouring,
+) -> DrawResult {
+    if colouring == Colouring::Speed {
+        return speed_bar(area, scale);
+    }
     let (w, h) = area.dim_in_pixel();
     let (top, bottom) = (60i32, h as i32 - 60);
     let x = 20i32;
@@ -751,6 +805,31 @@ fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> 
     ))
     .map_err(|e| e.to_string())?;
     let _ = w;
+    Ok(())
+}
+
+fn speed_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> DrawResult {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let x = 20i32;
+    let steps = 100;
+    for k in 0..steps {
+        let t = k as f64 / (steps - 1) as f64;
+        let y = bottom - ((bottom - top) as f64 * t) as i32;
+        let step = (bottom - top) / steps + 1;
+        let c = speed_colour(t * scale, scale);
+        area.draw(&Rectangle::new([(x, y - step), (x + 24, y)], c.filled()))
+            .map_err(|e| e.to_string())?;
+    }
+    let style = (FONT, 14).into_font().color(&BLACK);
+    area.draw(&Text::new(
+        format!("speed {scale:.3}"),
+        (x, top - 28),
+        style.clone(),
+    ))
+    .map_err(|e| e.to_string())?;
+    area.draw(&Text::new("0".to_string(), (x, bottom + 12), style))
+        .map_err(|e| e.to_string())?;
     Ok(())
 }
 

@@ -12,7 +12,8 @@ use super::{Failure, ScenarioArgs};
 pub(super) struct SnapshotArgs {
     /// Scenario file (default: the embedded quick start); a sweep's base system is drawn.
     scenario: Option<PathBuf>,
-    /// Cycles to run before drawing (default: the scenario's run.warmup).
+    /// Steps (cycles, or MD time steps) to run before drawing (default: the
+    /// scenario's run.warmup). MD discs are coloured by speed.
     #[arg(long, value_name = "N")]
     cycles: Option<u64>,
     /// Output folder (default: results/<name>/); writes snapshot.png and snapshot.svg.
@@ -38,12 +39,22 @@ pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
             out.display()
         ))
     })?;
-    let title = format!(
-        "{} after {cycles} {}s",
-        loaded.scenario.name,
-        loaded.scenario.model.time_unit()
-    );
-    plot::snapshot(&engine.world, &title, &out, "snapshot").map_err(Failure::run)?;
+    let md = loaded.scenario.model.typetag_name() == "MolecularDynamics";
+    let title = if md {
+        format!(
+            "{} at t = {}",
+            loaded.scenario.name,
+            cycles as f64 * loaded.plan.step_time
+        )
+    } else {
+        format!("{} after {cycles} cycles", loaded.scenario.name)
+    };
+    let colouring = if md {
+        plot::Colouring::Speed
+    } else {
+        plot::Colouring::Streak
+    };
+    plot::snapshot(&engine.world, &title, colouring, &out, "snapshot").map_err(Failure::run)?;
     println!(
         "snapshot: {} and snapshot.svg",
         out.join("snapshot.png").display()
