@@ -20,10 +20,8 @@
 //!
 //! let study = Study::load_file("hopper.toml".as_ref(), &[]).expect("valid scenario");
 //! let opts = RunOptions {
-//!     out: "results/hopper".into(),
-//!     threads: None,
 //!     progress: ProgressMode::Quiet,
-//!     shard: None,
+//!     ..RunOptions::new("results/hopper")
 //! };
 //! let summary = runner::run(&study, &opts).expect("run").expect("a whole study has a summary");
 //! println!("{:?}", summary.points[0].flow_rate);

@@ -19,6 +19,8 @@ fn run_files(file: &str) -> (String, String) {
         threads: Some(2),
         progress: ProgressMode::Quiet,
         shard: None,
+        fresh: false,
+        check_every: None,
     };
     runner::run(&study, &opts).unwrap();
     let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
@@ -60,6 +62,8 @@ fn small_sweep_summary_and_csv() {
         threads: Some(2),
         progress: ProgressMode::Quiet,
         shard: None,
+        fresh: false,
+        check_every: None,
     };
     runner::run(&study, &opts).unwrap();
     let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();

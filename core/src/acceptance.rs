@@ -25,9 +25,16 @@ pub trait AcceptanceRule: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
         Ok(())
     }
 
-    /// Called once per replica before the first step.
+    /// Called once per replica before the first step. Any state the rule
+    /// keeps must be derived here: checkpoints do not save it.
     fn setup(&mut self, _world: &World) -> Result<()> {
         Ok(())
+    }
+
+    /// Whether accepted positions never overlap anything (`--check` then
+    /// scans for overlaps). Default: yes.
+    fn hard_core(&self) -> bool {
+        true
     }
 }
 

@@ -3,7 +3,7 @@
 use std::fmt::Debug;
 
 use crate::any::AsAny;
-use crate::error::{FieldError, Result};
+use crate::error::{Error, FieldError, Result};
 use crate::event::Events;
 use crate::exit::ExitRule;
 use crate::reinjection::Reinjection;
@@ -29,6 +29,12 @@ pub trait Model: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
 
     /// What one unit of model time is called, for flow rates ("cycle").
     fn time_unit(&self) -> &'static str;
+
+    /// Whether discs never overlap each other or a boundary (hard-core
+    /// Monte Carlo); `discflow run --check` then scans for overlaps.
+    fn hard_core(&self) -> bool {
+        true
+    }
 
     /// Type name of the placement used when the scenario names none.
     fn default_placement(&self) -> &'static str {
@@ -75,5 +81,27 @@ pub trait Dynamics: Send {
     /// Heap memory held by the dynamics (for `discflow bench`).
     fn heap_bytes(&self) -> usize {
         0
+    }
+
+    /// The per-replica state a checkpoint needs to continue this replica
+    /// exactly (step counters, queues, permutations, force caches...):
+    /// everything not in the world and not rebuilt by [`Dynamics::setup`].
+    /// The default says that this model cannot be checkpointed.
+    fn save_state(&self) -> Result<serde_json::Value> {
+        Err(Error::Run {
+            step: 0,
+            message:
+                "this model cannot save checkpoints (its dynamics do not implement save_state)"
+                    .to_string(),
+        })
+    }
+
+    /// Restores what [`Dynamics::save_state`] saved, after [`Dynamics::setup`]
+    /// on the restored world.
+    fn restore_state(&mut self, _world: &World, _state: serde_json::Value) -> Result<()> {
+        Err(Error::Run {
+            step: 0,
+            message: "this model cannot restore checkpoints".to_string(),
+        })
     }
 }

@@ -11,17 +11,19 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
+use crate::checkpoint::{Checkpoint, ParticleSnapshot, RunState};
 use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::event::Events;
+use crate::invariants::{self, Expectations};
 use crate::observer::Observer;
 use crate::rng::SimRng;
 use crate::world::World;
 
 /// Which part of the run a step belongs to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
     /// Before measuring: reaching the steady state.
     Warmup,
@@ -98,15 +100,15 @@ struct Ticker<'a> {
 }
 
 impl Ticker<'_> {
-    fn tick(&mut self) -> Result<()> {
+    /// Counts a step; whether a stop was requested (checked every
+    /// [`PROGRESS_EVERY`] steps).
+    fn tick(&mut self) -> bool {
         self.pending += 1;
         if self.pending == PROGRESS_EVERY {
             self.flush(0);
-            if self.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                return Err(Error::Interrupted);
-            }
+            return self.stop.is_some_and(|s| s.load(Ordering::Relaxed));
         }
-        Ok(())
+        false
     }
 
     /// Reports what is pending, plus `skipped` steps that will not run.
@@ -114,6 +116,32 @@ impl Ticker<'_> {
         (self.progress)(self.pending + skipped);
         self.pending = 0;
     }
+}
+
+/// Receives the checkpoints of a run.
+pub type CheckpointSink<'a> = &'a mut dyn FnMut(&Checkpoint) -> Result<()>;
+
+/// What a caller asks of a run besides its plan: progress, stopping,
+/// checkpoints and invariant checks. [`RunControl::default`] asks nothing.
+#[derive(Default)]
+pub struct RunControl<'a> {
+    /// Told how many steps were done, every [`PROGRESS_EVERY`] steps and at
+    /// the end of each window.
+    pub progress: Option<&'a mut dyn FnMut(u64)>,
+    /// When set, the run stops at the next progress report: it hands a
+    /// checkpoint to `on_checkpoint` (if any) and returns
+    /// [`Error::Interrupted`].
+    pub stop: Option<&'a AtomicBool>,
+    /// Hand a checkpoint to `on_checkpoint` every this many steps, counted
+    /// from the start of the warm-up.
+    pub checkpoint_every: Option<u64>,
+    /// Receives the checkpoints.
+    pub on_checkpoint: Option<CheckpointSink<'a>>,
+    /// Check the world's invariants ([`invariants::check`]) every this many
+    /// steps; a violation ends the run with [`Error::Run`].
+    pub check_every: Option<u64>,
+    /// Whether the model is hard-core (the checks then include overlaps).
+    pub hard_core: bool,
 }
 
 /// Runs one replica.
@@ -125,6 +153,8 @@ pub struct Engine {
     observers: Vec<Box<dyn Observer>>,
     events: Events,
     ready: bool,
+    state: RunState,
+    count: usize,
 }
 
 impl Engine {
@@ -135,6 +165,7 @@ impl Engine {
         rng: SimRng,
         observers: Vec<Box<dyn Observer>>,
     ) -> Self {
+        let count = world.len();
         Self {
             world,
             dynamics,
@@ -142,6 +173,8 @@ impl Engine {
             observers,
             events: Events::default(),
             ready: false,
+            state: RunState::default(),
+            count,
         }
     }
 
@@ -187,33 +220,195 @@ impl Engine {
         progress: &mut dyn FnMut(u64),
         stop: Option<&AtomicBool>,
     ) -> Result<RunOutcome> {
+        self.run_with(
+            plan,
+            RunControl {
+                progress: Some(progress),
+                stop,
+                ..RunControl::default()
+            },
+        )
+    }
+
+    /// Where the run is.
+    pub fn run_state(&self) -> RunState {
+        self.state
+    }
+
+    /// The full state now, between two steps.
+    pub fn checkpoint(&self) -> Result<Checkpoint> {
+        let observers = if self.state.phase == Phase::Measure {
+            self.observers
+                .iter()
+                .map(|o| o.save_state())
+                .collect::<Result<Vec<_>>>()?
+        } else {
+            Vec::new()
+        };
+        Ok(Checkpoint {
+            run: self.state,
+            rng: self.rng.clone(),
+            particles: ParticleSnapshot::of(self.world.particles()),
+            dynamics: self.dynamics.save_state()?,
+            observers,
+        })
+    }
+
+    /// Continues from `checkpoint`, taken from an engine built the same way
+    /// (same scenario, same seed). The next [`Engine::run_with`] carries on
+    /// where that run stopped.
+    pub fn restore(&mut self, checkpoint: Checkpoint, plan: &RunPlan) -> Result<()> {
+        let bad = |message: String| Error::Run {
+            step: 0,
+            message: format!("the checkpoint does not fit this scenario: {message}"),
+        };
+        let cp = checkpoint;
+        let n = self.world.len();
+        let s = &cp.particles;
+        if [
+            s.position.len(),
+            s.velocity.len(),
+            s.streak.len(),
+            s.state.len(),
+        ]
+        .iter()
+        .any(|&k| k != n)
+        {
+            return Err(bad(format!(
+                "it holds {} particles, the scenario has {n}",
+                s.position.len()
+            )));
+        }
+        let limit = match cp.run.phase {
+            Phase::Warmup => plan.warmup,
+            Phase::Measure => plan.measure,
+        };
+        if cp.run.done > limit {
+            return Err(bad(format!(
+                "it is {} steps into a window of {limit}",
+                cp.run.done
+            )));
+        }
+        let expected = if cp.run.phase == Phase::Measure {
+            self.observers.len()
+        } else {
+            0
+        };
+        if cp.observers.len() != expected {
+            return Err(bad(format!(
+                "it holds {} observers' states, the scenario has {expected}",
+                cp.observers.len()
+            )));
+        }
+        {
+            let p = self.world.particles_mut();
+            p.position.clone_from(&s.position);
+            p.velocity.clone_from(&s.velocity);
+            p.streak.clone_from(&s.streak);
+            p.state.clone_from(&s.state);
+        }
+        self.world.rebuild_grid();
+        self.ready = false;
         self.setup()?;
-        let mut ticker = Ticker {
-            pending: 0,
+        self.dynamics.restore_state(&self.world, cp.dynamics)?;
+        if cp.run.phase == Phase::Measure {
+            for (o, state) in self.observers.iter_mut().zip(cp.observers) {
+                o.setup(&self.world, plan)?;
+                o.restore_state(state)?;
+            }
+        }
+        self.rng = cp.rng;
+        self.state = cp.run;
+        Ok(())
+    }
+
+    /// After step `global` (counted from the start of the warm-up):
+    /// invariant checks, checkpoints, a stop request.
+    fn after_step(
+        &mut self,
+        global: u64,
+        total: u64,
+        ticker: &mut Ticker<'_>,
+        ctl: &mut ControlRest<'_, '_>,
+    ) -> Result<()> {
+        if ctl.check_every.is_some_and(|k| global % k == 0) {
+            invariants::check(
+                &self.world,
+                Expectations {
+                    hard_core: ctl.hard_core,
+                    count: self.count,
+                },
+            )
+            .map_err(|v| Error::Run {
+                step: global,
+                message: format!("invariant broken: {v}"),
+            })?;
+        }
+        let stop = ticker.tick();
+        let due = ctl.checkpoint_every.is_some_and(|k| global % k == 0) && global < total;
+        if stop || due {
+            if let Some(sink) = ctl.on_checkpoint.as_mut() {
+                let cp = self.checkpoint()?;
+                sink(&cp)?;
+            }
+        }
+        if stop {
+            ticker.flush(0);
+            return Err(Error::Interrupted);
+        }
+        Ok(())
+    }
+
+    /// Runs (or continues, after [`Engine::restore`]) the plan under `ctl`.
+    pub fn run_with(&mut self, plan: &RunPlan, ctl: RunControl<'_>) -> Result<RunOutcome> {
+        self.setup()?;
+        let mut no_progress = |_: u64| {};
+        let RunControl {
             progress,
             stop,
+            checkpoint_every,
+            on_checkpoint,
+            check_every,
+            hard_core,
+        } = ctl;
+        let mut ticker = Ticker {
+            pending: 0,
+            progress: progress.unwrap_or(&mut no_progress),
+            stop,
         };
-        for _ in 0..plan.warmup {
-            self.events.clear();
-            self.dynamics
-                .step(&mut self.world, &mut self.rng, &mut self.events)?;
-            ticker.tick()?;
+        let mut rest = ControlRest {
+            checkpoint_every: checkpoint_every.filter(|k| *k > 0),
+            on_checkpoint,
+            check_every: check_every.filter(|k| *k > 0),
+            hard_core,
+        };
+        let total = plan.warmup + plan.measure;
+        if self.state.phase == Phase::Warmup {
+            while self.state.done < plan.warmup {
+                self.events.clear();
+                self.dynamics
+                    .step(&mut self.world, &mut self.rng, &mut self.events)?;
+                self.state.done += 1;
+                self.after_step(self.state.done, total, &mut ticker, &mut rest)?;
+            }
+            ticker.flush(0);
+            for o in &mut self.observers {
+                o.setup(&self.world, plan)?;
+            }
+            self.state = RunState {
+                phase: Phase::Measure,
+                ..RunState::default()
+            };
         }
-        ticker.flush(0);
 
-        for o in &mut self.observers {
-            o.setup(&self.world, plan)?;
-        }
-        let mut egress = 0u64;
-        let mut last_egress = 0u64;
-        let mut longest_gap = 0u64;
-        let mut steps = 0u64;
         let mut stopped_early = false;
-        while steps < plan.measure {
+        while self.state.done < plan.measure {
             self.events.clear();
             self.dynamics
                 .step(&mut self.world, &mut self.rng, &mut self.events)?;
-            steps += 1;
+            let st = &mut self.state;
+            st.done += 1;
+            let steps = st.done;
             let info = StepInfo {
                 phase: Phase::Measure,
                 step: steps,
@@ -221,11 +416,11 @@ impl Engine {
             };
             let left = self.events.egress_count();
             if left > 0 {
-                egress += left;
-                longest_gap = longest_gap.max(steps - last_egress - 1);
-                last_egress = steps;
+                st.egress += left;
+                st.longest_gap = st.longest_gap.max(steps - st.last_egress - 1);
+                st.last_egress = steps;
             } else if plan.stop_when_clogged
-                && plan.clog_steps.is_some_and(|c| steps - last_egress > c)
+                && plan.clog_steps.is_some_and(|c| steps - st.last_egress > c)
             {
                 stopped_early = true;
             }
@@ -235,14 +430,17 @@ impl Engine {
                 }
                 o.observe(&self.world, &info);
             }
-            ticker.tick()?;
             if stopped_early {
+                ticker.tick();
                 break;
             }
+            self.after_step(plan.warmup + steps, total, &mut ticker, &mut rest)?;
         }
+        let st = self.state;
+        let steps = st.done;
         // a replica stopped early reports the steps it will not run
         ticker.flush(plan.measure - steps);
-        longest_gap = longest_gap.max(steps - last_egress);
+        let longest_gap = st.longest_gap.max(steps - st.last_egress);
         let clogged = plan.clog_steps.is_some_and(|c| longest_gap > c);
         let mut results = Vec::with_capacity(self.observers.len());
         for o in &mut self.observers {
@@ -250,7 +448,7 @@ impl Engine {
             results.push((o.typetag_name().to_string(), value));
         }
         Ok(RunOutcome {
-            egress,
+            egress: st.egress,
             steps,
             time: steps as f64 * plan.step_time,
             longest_gap,
@@ -259,6 +457,14 @@ impl Engine {
             observers: results,
         })
     }
+}
+
+/// The parts of [`RunControl`] the step loop consults.
+struct ControlRest<'a, 'b> {
+    checkpoint_every: Option<u64>,
+    on_checkpoint: Option<&'b mut (dyn FnMut(&Checkpoint) -> Result<()> + 'a)>,
+    check_every: Option<u64>,
+    hard_core: bool,
 }
 
 #[cfg(test)]

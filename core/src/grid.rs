@@ -269,6 +269,12 @@ impl CellGrid {
         self.home[id] != NONE
     }
 
+    /// The slot holding particle `id`, if it is in the grid.
+    pub fn slot_of(&self, id: usize) -> Option<&Slot> {
+        let slot = *self.home.get(id)?;
+        (slot != NONE).then(|| &self.slots[slot as usize])
+    }
+
     /// Number of particles in the grid.
     pub fn len(&self) -> usize {
         self.count.iter().map(|c| *c as usize).sum()

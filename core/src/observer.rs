@@ -4,7 +4,7 @@ use std::fmt::Debug;
 
 use crate::any::AsAny;
 use crate::engine::{RunPlan, StepInfo};
-use crate::error::{FieldError, Result};
+use crate::error::{Error, FieldError, Result};
 use crate::event::Event;
 use crate::world::World;
 
@@ -42,6 +42,31 @@ pub trait Observer: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
     /// this observer has nothing to combine.
     fn merge(&self, _results: &[serde_json::Value]) -> Option<serde_json::Value> {
         None
+    }
+
+    /// The partial result so far, for a checkpoint taken during the
+    /// measurement window. The default says that this observer cannot be
+    /// checkpointed (a scenario with `run.checkpoint` then fails up front).
+    fn save_state(&self) -> Result<serde_json::Value> {
+        Err(Error::Run {
+            step: 0,
+            message: format!(
+                "observer {} cannot save checkpoints (it does not implement save_state)",
+                self.typetag_name()
+            ),
+        })
+    }
+
+    /// Restores what [`Observer::save_state`] saved (after
+    /// [`Observer::setup`]), so that the rest of the window continues it.
+    fn restore_state(&mut self, _state: serde_json::Value) -> Result<()> {
+        Err(Error::Run {
+            step: 0,
+            message: format!(
+                "observer {} cannot restore checkpoints",
+                self.typetag_name()
+            ),
+        })
     }
 }
 

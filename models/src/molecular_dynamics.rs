@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 
 use discflow_core::error::{non_negative, positive};
 use discflow_core::exit::ExitRule;
+use discflow_core::serde_json;
 use discflow_core::{
     ContactLaw, DVec2, Dynamics, Error, Event, Events, FieldError, Model, ParticleState,
     PluginInfo, PluginKind, Reinjection, Result, SimRng, World, inventory,
@@ -76,6 +77,10 @@ impl Model for MolecularDynamics {
 
     fn time_unit(&self) -> &'static str {
         "time unit"
+    }
+
+    fn hard_core(&self) -> bool {
+        false
     }
 
     fn cell_size(&self, max_diameter: f64) -> f64 {
@@ -272,6 +277,35 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.accel.capacity() * 16 + self.inv_mass.capacity() * 8 + self.neighbors.heap_bytes()
     }
 
+    fn save_state(&self) -> Result<serde_json::Value> {
+        let state = MdState {
+            accel: self.accel.clone(),
+            neighbors: self.neighbors.clone(),
+            waiting: self.waiting.iter().copied().collect(),
+            step: self.step,
+        };
+        serde_json::to_value(state).map_err(|e| state_error(self.step, e))
+    }
+
+    fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
+        let s: MdState = serde_json::from_value(state).map_err(|e| state_error(0, e))?;
+        let n = world.len();
+        if s.accel.len() != n || !s.neighbors.fits(n) || s.waiting.iter().any(|&i| i as usize >= n)
+        {
+            return Err(state_error(
+                s.step,
+                format!("the saved molecular-dynamics state is not for {n} particles"),
+            ));
+        }
+        self.accel = s.accel;
+        // the list as it was: rebuilding it now would change the order in
+        // which forces are summed, and so the last bits of every result
+        self.neighbors = s.neighbors;
+        self.waiting = s.waiting.into();
+        self.step = s.step;
+        Ok(())
+    }
+
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
         self.step += 1;
         let dt = self.dt;
@@ -428,4 +462,21 @@ pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<D
     md.neighbors.build(world);
     md.compute_accelerations(world);
     md.accel
+}
+
+/// What a checkpoint keeps of [`MdDynamics`]: the accelerations of the last
+/// half kick and the Verlet list with its reference positions.
+#[derive(Serialize, Deserialize)]
+struct MdState {
+    accel: Vec<DVec2>,
+    neighbors: NeighborList,
+    waiting: Vec<u32>,
+    step: u64,
+}
+
+fn state_error(step: u64, e: impl std::fmt::Display) -> Error {
+    Error::Run {
+        step,
+        message: format!("checkpoint: {e}"),
+    }
 }

@@ -3,6 +3,7 @@
 use std::collections::VecDeque;
 
 use discflow_core::exit::ExitRule;
+use discflow_core::serde_json;
 use discflow_core::{
     AcceptanceRule, Dynamics, Event, Events, FieldError, Model, MoveProposal, ParticleState,
     PluginInfo, PluginKind, Reinjection, Result, SimRng, World, inventory, rng,
@@ -57,6 +58,10 @@ impl Model for MonteCarlo {
 
     fn step_time(&self) -> f64 {
         1.0
+    }
+
+    fn hard_core(&self) -> bool {
+        self.acceptance.hard_core()
     }
 
     fn time_unit(&self) -> &'static str {
@@ -224,6 +229,36 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
         self.order.capacity() * 4 + self.skip.capacity() * 8 + self.waiting.capacity() * 4
     }
 
+    fn save_state(&self) -> Result<serde_json::Value> {
+        let state = McState {
+            order: self.order.clone(),
+            skip: self.skip.clone(),
+            waiting: self.waiting.iter().copied().collect(),
+            cycle: self.cycle,
+        };
+        serde_json::to_value(state).map_err(|e| state_error(self.cycle, e))
+    }
+
+    fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
+        let s: McState = serde_json::from_value(state).map_err(|e| state_error(0, e))?;
+        let n = world.len();
+        let ok = s.order.len() == n
+            && s.skip.len() == n
+            && s.order.iter().all(|&i| (i as usize) < n)
+            && s.waiting.iter().all(|&i| (i as usize) < n);
+        if !ok {
+            return Err(state_error(
+                s.cycle,
+                format!("the saved Monte Carlo state is not for {n} particles"),
+            ));
+        }
+        self.order = s.order;
+        self.skip = s.skip;
+        self.waiting = s.waiting.into();
+        self.cycle = s.cycle;
+        Ok(())
+    }
+
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
         self.cycle += 1;
         // Particles waiting outside try first, first come first served.
@@ -262,5 +297,22 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             }
         }
         Ok(())
+    }
+}
+
+/// What a checkpoint keeps of [`MonteCarloDynamics`]: the permutation is
+/// shuffled in place every cycle, so its current order is part of the state.
+#[derive(Serialize, Deserialize)]
+struct McState {
+    order: Vec<u32>,
+    skip: Vec<u64>,
+    waiting: Vec<u32>,
+    cycle: u64,
+}
+
+fn state_error(step: u64, e: impl std::fmt::Display) -> discflow_core::Error {
+    discflow_core::Error::Run {
+        step,
+        message: format!("checkpoint: {e}"),
     }
 }

@@ -1,12 +1,13 @@
 //! A Verlet neighbour list with a skin, built from the cell grid.
 
 use discflow_core::{DVec2, ParticleState, World};
+use serde::{Deserialize, Serialize};
 
 /// Pairs `(i, j)`, `i < j`, closer than `r_i + r_j + skin` at the last
 /// build, stored per `i` (compressed rows). Valid while no particle has
 /// moved more than half the skin since the build: then no pair outside the
 /// list can touch.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     skin: f64,
     start: Vec<u32>,
@@ -91,6 +92,18 @@ impl NeighborList {
     /// Heap memory of the list.
     pub fn heap_bytes(&self) -> usize {
         self.start.capacity() * 4 + self.list.capacity() * 4 + self.reference.capacity() * 16
+    }
+
+    /// Whether the list fits `n` particles (a restored list).
+    pub fn fits(&self, n: usize) -> bool {
+        self.start.len() == n + 1
+            && self.reference.len() == n
+            && self.start.windows(2).all(|w| w[0] <= w[1])
+            && self
+                .start
+                .last()
+                .is_some_and(|&e| e as usize == self.list.len())
+            && self.list.iter().all(|&j| (j as usize) < n)
     }
 
     /// Number of pairs in the list.

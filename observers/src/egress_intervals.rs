@@ -85,6 +85,27 @@ impl Observer for EgressIntervals {
         }
     }
 
+    fn save_state(&self) -> Result<serde_json::Value> {
+        crate::state::save(&(
+            self.last,
+            &self.intervals,
+            self.events,
+            self.multi,
+            self.multi_counted,
+        ))
+    }
+
+    fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
+        (
+            self.last,
+            self.intervals,
+            self.events,
+            self.multi,
+            self.multi_counted,
+        ) = crate::state::load("EgressIntervals", state)?;
+        Ok(())
+    }
+
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         to_json(self.result(), plan)
     }

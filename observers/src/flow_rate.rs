@@ -86,6 +86,22 @@ impl Observer for FlowRate {
         }
     }
 
+    fn save_state(&self) -> Result<serde_json::Value> {
+        crate::state::save(&(&self.counts, self.steps))
+    }
+
+    fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
+        let (counts, steps): (Vec<u64>, u64) = crate::state::load("FlowRate", state)?;
+        if counts.len() != self.counts.len() || steps != self.steps {
+            return Err(discflow_core::Error::Run {
+                step: 0,
+                message: "checkpoint: the saved FlowRate blocks do not fit this scenario".into(),
+            });
+        }
+        self.counts = counts;
+        Ok(())
+    }
+
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         let blocks = self.counts.len() as u64;
         let egress: u64 = self.counts.iter().sum();

@@ -86,6 +86,15 @@ impl Observer for HitStatistics {
         }
     }
 
+    fn save_state(&self) -> Result<serde_json::Value> {
+        crate::state::save(&self.dense)
+    }
+
+    fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
+        self.dense = crate::state::load("HitStatistics", state)?;
+        Ok(())
+    }
+
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         let histogram = Histogram::from_dense(&self.dense);
         to_json(

@@ -12,6 +12,7 @@ pub mod egress_intervals;
 pub mod flow_rate;
 pub mod histogram;
 pub mod hit_statistics;
+pub mod state;
 pub mod stats;
 
 pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};

@@ -39,6 +39,8 @@ pub struct LoadedScenario {
     pub reinjection: Option<Box<dyn Reinjection>>,
     /// The placement (the model's default unless the scenario names one).
     pub placement: Box<dyn Placement>,
+    /// Steps between checkpoints (`run.checkpoint`), if any.
+    pub checkpoint_steps: Option<u64>,
 }
 
 impl LoadedScenario {
@@ -274,6 +276,31 @@ fn validate(
     } else {
         Some(steps("run.clog_cycles", run.clog_cycles)?)
     };
+    let checkpoint_steps = match run.checkpoint {
+        None => None,
+        Some(c) => {
+            let k = steps("run.checkpoint", c)?;
+            if k == 0 {
+                return Err(located(FieldError::new(
+                    "run.checkpoint",
+                    format!("expected at least one step between checkpoints, got {c}"),
+                )));
+            }
+            for (i, o) in scenario.observers.iter().enumerate() {
+                if let Err(e) = o.save_state() {
+                    let why = match e {
+                        discflow_core::Error::Run { message, .. } => message,
+                        other => other.to_string(),
+                    };
+                    return Err(located(FieldError::new(
+                        format!("observers.{i}"),
+                        format!("{why}, but run.checkpoint is set"),
+                    )));
+                }
+            }
+            Some(k)
+        }
+    };
     let plan = RunPlan {
         warmup,
         measure,
@@ -291,6 +318,7 @@ fn validate(
         exit,
         reinjection,
         placement,
+        checkpoint_steps,
     })
 }
 

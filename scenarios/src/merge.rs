@@ -42,7 +42,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Summary, RunError> {
     let (record, scenario, study) = study_of(first)?;
     for d in &dirs[1..] {
         let (r, s, _) = study_of(d)?;
-        if s != scenario || r.overrides != record.overrides {
+        if s != scenario || r.overrides != record.overrides || r.hash != record.hash {
             return Err(RunError::Merge(format!(
                 "{} holds a different scenario than {}: merge only the shards of one run",
                 d.display(),
@@ -93,6 +93,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Summary, RunError> {
         )));
     }
     runner::prepare_output(out)?;
+    let _lock = runner::lock_output(out)?;
     for (path, text) in texts {
         results::write_atomic(&path, text.as_bytes()).map_err(|e| output_error(&path, e))?;
     }

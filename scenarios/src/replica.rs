@@ -2,7 +2,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-use discflow_core::engine::Engine;
+use discflow_core::Checkpoint;
+use discflow_core::engine::{CheckpointSink, Engine, RunControl};
 use discflow_core::rng::{self, streams};
 use discflow_core::{FieldError, Particles, World};
 
@@ -67,6 +68,21 @@ pub fn engine_for(
     ))
 }
 
+/// What the runner asks of one replica besides running it.
+#[derive(Default)]
+pub struct ReplicaControl<'a> {
+    /// Told how many steps were done.
+    pub progress: Option<&'a mut dyn FnMut(u64)>,
+    /// Stop (with a checkpoint) at the next progress report.
+    pub stop: Option<&'a AtomicBool>,
+    /// Continue from this checkpoint instead of starting afresh.
+    pub resume: Option<Checkpoint>,
+    /// Receives a checkpoint every `run.checkpoint` and when stopped.
+    pub on_checkpoint: Option<CheckpointSink<'a>>,
+    /// Check the invariants every this many steps (`--check K`).
+    pub check_every: Option<u64>,
+}
+
 /// Runs one replica of a run set: `stem` names the set, `seed` is the run's seed.
 pub fn run(
     loaded: &LoadedScenario,
@@ -76,8 +92,42 @@ pub fn run(
     progress: &mut dyn FnMut(u64),
     stop: Option<&AtomicBool>,
 ) -> discflow_core::Result<ReplicaResult> {
+    run_with(
+        loaded,
+        stem,
+        replica,
+        seed,
+        ReplicaControl {
+            progress: Some(progress),
+            stop,
+            ..ReplicaControl::default()
+        },
+    )
+}
+
+/// Runs (or continues) one replica under `ctl`.
+pub fn run_with(
+    loaded: &LoadedScenario,
+    stem: &str,
+    replica: u32,
+    seed: u64,
+    ctl: ReplicaControl<'_>,
+) -> discflow_core::Result<ReplicaResult> {
     let mut engine = engine(loaded, seed)?;
-    let outcome = engine.run(&loaded.plan, progress, stop)?;
+    if let Some(cp) = ctl.resume {
+        engine.restore(cp, &loaded.plan)?;
+    }
+    let outcome = engine.run_with(
+        &loaded.plan,
+        RunControl {
+            progress: ctl.progress,
+            stop: ctl.stop,
+            checkpoint_every: loaded.checkpoint_steps,
+            on_checkpoint: ctl.on_checkpoint,
+            check_every: ctl.check_every,
+            hard_core: loaded.scenario.model.hard_core(),
+        },
+    )?;
     let mut observers = serde_json::Map::new();
     for (name, value) in outcome.observers.iter() {
         let mut key = name.clone();

@@ -3,9 +3,11 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Arc, Mutex, Weak};
 use std::time::Instant;
+
+use discflow_core::Checkpoint;
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -65,6 +67,25 @@ pub struct RunOptions {
     pub progress: ProgressMode,
     /// Run only this shard (then no summary is written: merge the shards).
     pub shard: Option<Shard>,
+    /// Discard what the output folder holds (finished replicas,
+    /// checkpoints) and start over, also when the scenario changed.
+    pub fresh: bool,
+    /// Check the invariants every this many steps (`--check K`).
+    pub check_every: Option<u64>,
+}
+
+impl RunOptions {
+    /// Options for `out` with everything else at its default.
+    pub fn new(out: impl Into<PathBuf>) -> Self {
+        Self {
+            out: out.into(),
+            threads: None,
+            progress: ProgressMode::Auto,
+            shard: None,
+            fresh: false,
+            check_every: None,
+        }
+    }
 }
 
 /// `run.json`: how an output folder was made, enough to rebuild its study.
@@ -80,6 +101,10 @@ pub struct RunRecord {
     pub overrides: Vec<String>,
     /// The shard, if this folder holds one.
     pub shard: Option<Shard>,
+    /// FNV-1a hash of the resolved scenario (`scenario.toml`): a folder
+    /// holds the results of exactly one scenario.
+    #[serde(default)]
+    pub hash: Option<String>,
 }
 
 /// Why a run failed.
@@ -119,6 +144,44 @@ pub enum RunError {
     /// Shard outputs that cannot be merged.
     #[error("{0}")]
     Merge(String),
+    /// Stopped on request (Ctrl-C); what was done is kept.
+    #[error(
+        "interrupted: {finished} of {total} replicas finished, {checkpoints} saved in checkpoints under {}; run the same command again to resume",
+        out.join("checkpoints").display()
+    )]
+    Interrupted {
+        /// Replicas finished, this run or before.
+        finished: usize,
+        /// Replicas whose state was saved.
+        checkpoints: usize,
+        /// Replicas in the run.
+        total: usize,
+        /// The output folder.
+        out: PathBuf,
+    },
+}
+
+/// The stop flags of the runs in progress, for [`interrupt_all`].
+static RUNNING: Mutex<Vec<Weak<AtomicBool>>> = Mutex::new(Vec::new());
+/// Whether [`interrupt_all`] was called.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Asks every run in progress to stop at its next progress report, saving
+/// each unfinished replica in a checkpoint (for a Ctrl-C handler).
+pub fn interrupt_all() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+    let runs = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
+    for flag in runs.iter().filter_map(Weak::upgrade) {
+        flag.store(true, Ordering::SeqCst);
+    }
+}
+
+fn register_stop_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(INTERRUPTED.load(Ordering::SeqCst)));
+    let mut runs = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
+    runs.retain(|w| w.strong_count() > 0);
+    runs.push(Arc::downgrade(&flag));
+    flag
 }
 
 pub(crate) fn output_error(path: &Path, e: impl std::fmt::Display) -> RunError {
@@ -147,7 +210,123 @@ pub fn record(study: &Study, shard: Option<Shard>) -> RunRecord {
         file: study.source.file.clone(),
         overrides: study.overrides.iter().map(|o| o.to_arg()).collect(),
         shard,
+        hash: Some(scenario_hash(&document_toml(study))),
     }
+}
+
+/// FNV-1a (64 bit) of the resolved scenario text, in hex: stable across
+/// machines, versions and platforms.
+pub fn scenario_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// An exclusive lock on an output folder, held while a process writes
+/// into it; released when dropped or when the process dies.
+#[derive(Debug)]
+pub struct FolderLock {
+    _file: std::fs::File,
+}
+
+/// Locks `out` (creating `out/.lock`), or says that another process has it.
+pub fn lock_output(out: &Path) -> Result<FolderLock, RunError> {
+    let path = out.join(".lock");
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| output_error(&path, format!("cannot create the lock file: {e}")))?;
+    match file.try_lock() {
+        Ok(()) => Ok(FolderLock { _file: file }),
+        Err(std::fs::TryLockError::WouldBlock) => Err(output_error(
+            out,
+            "another discflow process is writing into this folder (it holds .lock); \
+             wait for it to finish or choose another --out",
+        )),
+        Err(std::fs::TryLockError::Error(e)) => Err(output_error(
+            &path,
+            format!("cannot lock the output folder: {e}"),
+        )),
+    }
+}
+
+/// Checks that `out` holds nothing or the results of this very run (same
+/// scenario hash, same shard); with `fresh`, empties it instead.
+fn claim_output(out: &Path, record: &RunRecord, fresh: bool) -> Result<(), RunError> {
+    let record_path = out.join("run.json");
+    let old: Option<Result<RunRecord, String>> = match std::fs::read_to_string(&record_path) {
+        Ok(text) => Some(serde_json::from_str(&text).map_err(|e| e.to_string())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(output_error(&record_path, e)),
+    };
+    let has_results = std::fs::read_dir(out.join("replicas"))
+        .map(|mut d| d.next().is_some())
+        .unwrap_or(false)
+        || out.join("checkpoints").exists();
+    let conflict = match &old {
+        None if has_results => Some(
+            "holds replica results but no run.json, so they cannot be matched to this scenario"
+                .to_string(),
+        ),
+        None => None,
+        Some(Err(e)) => Some(format!("has an unreadable run.json ({e})")),
+        Some(Ok(r)) if r.hash.is_none() => {
+            Some("was written by an older discflow that did not record the scenario's hash".into())
+        }
+        Some(Ok(r)) if r.hash != record.hash => Some(format!(
+            "holds results of a different scenario (scenario hash {}, this run's is {})",
+            r.hash.as_deref().unwrap_or("none"),
+            record.hash.as_deref().unwrap_or("none")
+        )),
+        Some(Ok(r)) if r.shard != record.shard => Some(format!(
+            "holds {}, this run is {}",
+            shard_name(r.shard),
+            shard_name(record.shard)
+        )),
+        Some(Ok(_)) => None,
+    };
+    if fresh {
+        for sub in ["replicas", "checkpoints"] {
+            let dir = out.join(sub);
+            if dir.exists() {
+                std::fs::remove_dir_all(&dir)
+                    .map_err(|e| output_error(&dir, format!("cannot remove it: {e}")))?;
+            }
+        }
+        for name in ["summary.json", "summary.csv", "run.json"] {
+            let _ = std::fs::remove_file(out.join(name));
+        }
+        std::fs::create_dir_all(out.join("replicas"))
+            .map_err(|e| output_error(out, format!("cannot create the output folder: {e}")))?;
+        return Ok(());
+    }
+    match conflict {
+        None => Ok(()),
+        Some(why) => Err(output_error(
+            out,
+            format!(
+                "this output folder {why}; choose another --out, or add --fresh to discard what it holds and start over"
+            ),
+        )),
+    }
+}
+
+fn shard_name(shard: Option<Shard>) -> String {
+    match shard {
+        Some(s) => format!("shard {}/{}", s.index, s.count),
+        None => "a whole run".to_string(),
+    }
+}
+
+/// Where a replica's checkpoint is kept until it finishes.
+pub fn checkpoint_path(out: &Path, stem: &str, replica: u32) -> PathBuf {
+    out.join("checkpoints")
+        .join(format!("{stem}-r{replica:04}.json"))
 }
 
 /// The study document as written to `scenario.toml`.
@@ -159,14 +338,21 @@ pub fn document_toml(study: &Study) -> String {
 /// files, `scenario.toml`, `run.json` and — for a whole study — the
 /// summary, CSV and figures into `opts.out`. Returns the summary for a whole
 /// study, `None` for a shard.
+///
+/// A folder that already holds this run's results (same scenario hash,
+/// same shard) is continued: finished replicas are read back instead of
+/// rerun, unfinished ones continue from their checkpoints.
 pub fn run(study: &Study, opts: &RunOptions) -> Result<Option<Summary>, RunError> {
     prepare_output(&opts.out)?;
+    let _lock = lock_output(&opts.out)?;
+    let record = record(study, opts.shard);
+    claim_output(&opts.out, &record, opts.fresh)?;
     let write = |name: &str, text: &str| {
         let path = opts.out.join(name);
         results::write_atomic(&path, text.as_bytes()).map_err(|e| output_error(&path, e))
     };
     write("scenario.toml", &document_toml(study))?;
-    write("run.json", &results::to_json(&record(study, opts.shard)))?;
+    write("run.json", &results::to_json(&record))?;
 
     let all = study.tasks();
     let tasks: Vec<Task> = all
@@ -184,16 +370,97 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<Option<Summary>, RunError
     Ok(Some(summary))
 }
 
+/// A task's state found in the output folder.
+enum Found {
+    /// Its result: nothing to run.
+    Finished(Box<ReplicaResult>),
+    /// Its checkpoint: continue from there.
+    Checkpoint(Box<Checkpoint>),
+    /// Nothing: run it from the start.
+    Nothing,
+}
+
+/// What the output folder holds for `task` (a file that does not match
+/// the task, or cannot be read, is ignored with a warning and redone).
+fn find(study: &Study, task: Task, out: &Path, warn: bool) -> Found {
+    let set = &study.runs[task.run];
+    let seed = study.seed(task);
+    let path = results::replica_path(out, &set.stem, task.replica);
+    if let Ok(text) = std::fs::read_to_string(&path) {
+        match serde_json::from_str::<ReplicaResult>(&text) {
+            Ok(r) if r.seed == seed && r.run == set.stem && r.replica == task.replica => {
+                return Found::Finished(Box::new(r));
+            }
+            Ok(_) => {
+                if warn {
+                    eprintln!(
+                        "warning: {} is not this replica's result (seed or run differs); running it again",
+                        path.display()
+                    );
+                }
+            }
+            Err(e) => {
+                if warn {
+                    eprintln!(
+                        "warning: {} cannot be read ({e}); running it again",
+                        path.display()
+                    );
+                }
+            }
+        }
+    }
+    let cp = checkpoint_path(out, &set.stem, task.replica);
+    if let Ok(text) = std::fs::read_to_string(&cp) {
+        match serde_json::from_str::<Checkpoint>(&text) {
+            Ok(c) => return Found::Checkpoint(Box::new(c)),
+            Err(e) => {
+                if warn {
+                    eprintln!(
+                        "warning: checkpoint {} cannot be read ({e}); running the replica from the start",
+                        cp.display()
+                    );
+                }
+            }
+        }
+    }
+    Found::Nothing
+}
+
 fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, RunError> {
-    let total_steps: u64 = tasks
+    let show = opts.progress == ProgressMode::Auto;
+    let found: Vec<Found> = tasks
         .iter()
-        .map(|t| {
-            let plan = &study.runs[t.run].loaded.plan;
-            plan.warmup + plan.measure
+        .map(|t| find(study, *t, &opts.out, show))
+        .collect();
+    let steps_of = |t: &Task| {
+        let plan = &study.runs[t.run].loaded.plan;
+        plan.warmup + plan.measure
+    };
+    let total_steps: u64 = tasks.iter().map(steps_of).sum();
+    let done_steps: u64 = tasks
+        .iter()
+        .zip(&found)
+        .map(|(t, f)| match f {
+            Found::Finished(_) => steps_of(t),
+            Found::Checkpoint(c) => c.steps_done(study.runs[t.run].loaded.plan.warmup),
+            Found::Nothing => 0,
         })
         .sum();
     let n = tasks.len();
-    let show = opts.progress == ProgressMode::Auto;
+    let finished_before = found
+        .iter()
+        .filter(|f| matches!(f, Found::Finished(_)))
+        .count();
+    let resumed = found
+        .iter()
+        .filter(|f| matches!(f, Found::Checkpoint(_)))
+        .count();
+    if show && (finished_before > 0 || resumed > 0) {
+        eprintln!(
+            "resuming {}: {finished_before} of {n} replicas already finished, {resumed} continue from checkpoints",
+            opts.out.display()
+        );
+    }
     let bar = (show && std::io::stderr().is_terminal()).then(|| {
         let bar = ProgressBar::new(total_steps);
         bar.set_style(
@@ -203,16 +470,29 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
         );
-        bar.set_message(format!("0/{n} replicas"));
+        bar.set_position(done_steps);
+        bar.reset_eta();
+        bar.set_message(format!("{finished_before}/{n} replicas"));
         bar
     });
     let lines = show && bar.is_none();
-    let done = AtomicU32::new(0);
-    let stop = AtomicBool::new(false);
+    let done = AtomicU32::new(finished_before as u32);
+    let stop = register_stop_flag();
     let first_error: Mutex<Option<RunError>> = Mutex::new(None);
     let started = Instant::now();
+    let found: Vec<Mutex<Option<Found>>> = found.into_iter().map(|f| Mutex::new(Some(f))).collect();
 
-    let work = |task: &Task| -> Option<(Task, ReplicaResult)> {
+    let work = |(k, task): (usize, &Task)| -> Option<(Task, ReplicaResult)> {
+        let state = found[k]
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+            .unwrap_or(Found::Nothing);
+        let resume = match state {
+            Found::Finished(r) => return Some((*task, *r)),
+            Found::Checkpoint(c) => Some(*c),
+            Found::Nothing => None,
+        };
         if stop.load(Ordering::Relaxed) {
             return None;
         }
@@ -223,20 +503,42 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
                 b.inc(k);
             }
         };
-        let outcome = replica::run(
+        let cp_path = checkpoint_path(&opts.out, &set.stem, task.replica);
+        let mut sink = |cp: &Checkpoint| -> discflow_core::Result<()> {
+            let text = serde_json::to_string(cp).map_err(|e| discflow_core::Error::Run {
+                step: cp.steps_done(set.loaded.plan.warmup),
+                message: format!("checkpoint: {e}"),
+            })?;
+            results::write_atomic(&cp_path, text.as_bytes()).map_err(|e| {
+                discflow_core::Error::Run {
+                    step: cp.steps_done(set.loaded.plan.warmup),
+                    message: format!("cannot write the checkpoint {}: {e}", cp_path.display()),
+                }
+            })
+        };
+        let outcome = replica::run_with(
             &set.loaded,
             &set.stem,
             task.replica,
             seed,
-            &mut progress,
-            Some(&stop),
+            replica::ReplicaControl {
+                progress: Some(&mut progress),
+                stop: Some(&stop),
+                resume,
+                on_checkpoint: Some(&mut sink),
+                check_every: opts.check_every,
+            },
         );
+        if matches!(outcome, Err(discflow_core::Error::Interrupted)) {
+            return None;
+        }
         let result = outcome
             .map_err(|e| replica_error(study, *task, seed, e))
             .and_then(|res| {
                 let path = results::replica_path(&opts.out, &set.stem, task.replica);
                 results::write_atomic(&path, results::to_json(&res).as_bytes())
                     .map_err(|e| output_error(&path, e))?;
+                let _ = std::fs::remove_file(&cp_path);
                 Ok(res)
             });
         match result {
@@ -259,10 +561,9 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
                 Some((*task, res))
             }
             Err(e) => {
-                if !matches!(e, RunError::Replica { ref message, .. } if message == "interrupted") {
-                    let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
-                    slot.get_or_insert(e);
-                }
+                let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
+                slot.get_or_insert(e);
+                // the others stop too, each saving a checkpoint
                 stop.store(true, Ordering::Relaxed);
                 None
             }
@@ -278,14 +579,28 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
         message: e.to_string(),
     })?;
     let finished: Vec<Option<(Task, ReplicaResult)>> =
-        pool.install(|| tasks.par_iter().map(work).collect());
+        pool.install(|| tasks.par_iter().enumerate().map(work).collect());
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
     if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
-    Ok(finished.into_iter().flatten().collect())
+    let results: Results = finished.into_iter().flatten().collect();
+    if results.len() < n {
+        let _ = std::fs::remove_file(opts.out.join(".write-test"));
+        return Err(RunError::Interrupted {
+            finished: results.len(),
+            checkpoints: std::fs::read_dir(opts.out.join("checkpoints")).map_or(0, |d| {
+                d.filter_map(|e| e.ok())
+                    .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                    .count()
+            }),
+            total: n,
+            out: opts.out.clone(),
+        });
+    }
+    Ok(results)
 }
 
 fn replica_error(study: &Study, task: Task, seed: u64, e: discflow_core::Error) -> RunError {

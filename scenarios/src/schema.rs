@@ -28,6 +28,7 @@
 //! measure = 100000
 //! replicas = 1
 //! clog_cycles = 10000
+//! # checkpoint = 100000        # save the full state every 100000 cycles
 //!
 //! [[observers]]
 //! type = "FlowRate"
@@ -107,6 +108,11 @@ pub struct RunSettings {
     /// Stop a replica as soon as it is clogged.
     #[serde(default)]
     pub stop_when_clogged: bool,
+    /// Save each replica's full state every this much model time (cycles in
+    /// Monte Carlo), so that a killed run resumes from there; default: only
+    /// when interrupted (Ctrl-C).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint: Option<f64>,
 }
 
 fn default_warmup() -> f64 {
@@ -130,6 +136,7 @@ impl Default for RunSettings {
             replicas: default_replicas(),
             clog_cycles: default_clog(),
             stop_when_clogged: false,
+            checkpoint: None,
         }
     }
 }

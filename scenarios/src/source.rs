@@ -267,7 +267,7 @@ pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result
                 }
                 let next = t
                     .entry(part.to_string())
-                    .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                    .or_insert_with(|| missing(parts[k + 1]));
                 TableOrValue::Value(next)
             }
             TableOrValue::Value(v) => match v {
@@ -278,7 +278,7 @@ pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result
                     }
                     let next = t
                         .entry(part.to_string())
-                        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                        .or_insert_with(|| missing(parts[k + 1]));
                     TableOrValue::Value(next)
                 }
                 toml::Value::Array(items) => {
@@ -317,6 +317,17 @@ pub fn set_path(doc: &mut toml::Table, path: &str, value: toml::Value) -> Result
         };
     }
     Ok(())
+}
+
+/// A container created on the way to a path that does not exist yet: a
+/// list when the next key is an index (`observers.0` with no
+/// `[[observers]]` starts the list), else a table.
+fn missing(next: &str) -> toml::Value {
+    if next.parse::<usize>().is_ok() {
+        toml::Value::Array(Vec::new())
+    } else {
+        toml::Value::Table(toml::Table::new())
+    }
 }
 
 /// Splits a dotted path into keys; a key in double quotes may contain dots

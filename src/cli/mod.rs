@@ -95,6 +95,15 @@ struct RunArgs {
     /// batch array jobs; combine the shards with `discflow merge`.
     #[arg(long, value_name = "I/N")]
     shard: Option<String>,
+    /// Discard the output folder's finished replicas and checkpoints and
+    /// start over (needed when the scenario changed). Without it, a rerun
+    /// into the same folder resumes.
+    #[arg(long)]
+    fresh: bool,
+    /// Every K steps, check independently that no discs overlap (hard-core
+    /// models), N is conserved, and nothing is NaN or outside the domain.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    check: Option<u64>,
 }
 
 #[derive(Debug, Args)]
@@ -109,6 +118,16 @@ struct CheckArgs {
 /// stderr; exit code 0 on success, 2 for bad input, 1 when a run failed.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: every running replica saves a checkpoint, then the run
+    // reports how to resume; a second Ctrl-C ends the process at once.
+    let _ = ctrlc::set_handler(|| {
+        static SEEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+        if SEEN.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("\ninterrupted: saving checkpoints (Ctrl-C again to quit at once)");
+        discflow_scenarios::runner::interrupt_all();
+    });
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -165,6 +184,8 @@ pub fn dispatch(cli: Cli) -> Result<(), Failure> {
             out: None,
             quiet: false,
             shard: None,
+            fresh: false,
+            check: None,
         }),
         Some(Command::Run(a)) => run::run(a),
         Some(Command::Check(a)) => check::check(a),

@@ -71,9 +71,15 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             ProgressMode::Auto
         },
         shard,
+        fresh: args.fresh,
+        check_every: args.check,
     };
     let summary = runner::run(&study, &opts).map_err(|e| match e {
         RunError::Scenario(_) => Failure::input(e),
+        RunError::Interrupted { .. } => Failure {
+            message: e.to_string(),
+            code: 130,
+        },
         other => Failure::run(other),
     })?;
     match summary {

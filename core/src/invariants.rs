@@ -1,0 +1,170 @@
+//! Independent checks of a world's invariants (`discflow run --check K`).
+//!
+//! They do not trust the data structures the dynamics use: overlaps come
+//! from an O(N²) scan of every pair and every boundary, the grid is checked
+//! against the particle store, and every number is checked for NaN.
+
+use glam::DVec2;
+
+use crate::geometry::Aabb;
+use crate::particles::ParticleState;
+use crate::world::{Overlap, World};
+
+/// A broken invariant: which, which particle, and the values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Violation {
+    /// The particle concerned.
+    pub particle: usize,
+    /// What is wrong, with the values.
+    pub message: String,
+}
+
+impl std::fmt::Display for Violation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "particle {}: {}", self.particle, self.message)
+    }
+}
+
+/// What the model promises.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Expectations {
+    /// Hard discs: no two active discs and no disc and boundary overlap.
+    pub hard_core: bool,
+    /// The number of particles the run started with.
+    pub count: usize,
+}
+
+/// Where an active disc's centre may be: the scene's area, and above it by
+/// as much again (discs shifted up by `L` in molecular dynamics fall back in).
+pub fn domain(world: &World) -> Aabb {
+    let a = world.scene().area();
+    Aabb {
+        min: a.min,
+        max: DVec2::new(a.max.x, a.max.y + (a.max.y - a.min.y)),
+    }
+}
+
+/// Checks every invariant; the first violation found.
+pub fn check(world: &World, expect: Expectations) -> Result<(), Violation> {
+    let p = world.particles();
+    let n = p.len();
+    if n != expect.count
+        || p.position.len() != n
+        || p.velocity.len() != n
+        || p.state.len() != n
+        || p.streak.len() != n
+    {
+        return Err(Violation {
+            particle: 0,
+            message: format!(
+                "N is not conserved: {} particles (positions {}, velocities {}, states {}), expected {}",
+                n,
+                p.position.len(),
+                p.velocity.len(),
+                p.state.len(),
+                expect.count
+            ),
+        });
+    }
+    let area = domain(world);
+    let grid = world.grid();
+    let mut active = 0usize;
+    for i in 0..n {
+        let (x, v) = (p.position[i], p.velocity[i]);
+        if !x.is_finite() || !v.is_finite() {
+            return Err(Violation {
+                particle: i,
+                message: format!(
+                    "not a finite number: position ({}, {}), velocity ({}, {})",
+                    x.x, x.y, v.x, v.y
+                ),
+            });
+        }
+        if p.state[i] != ParticleState::Active {
+            if grid.contains(i) {
+                return Err(Violation {
+                    particle: i,
+                    message: "waiting outside the system but still in the neighbour grid"
+                        .to_string(),
+                });
+            }
+            continue;
+        }
+        active += 1;
+        if x.x < area.min.x || x.x > area.max.x || x.y < area.min.y || x.y > area.max.y {
+            return Err(Violation {
+                particle: i,
+                message: format!(
+                    "outside the domain: position ({}, {}), domain x in [{}, {}], y in [{}, {}]",
+                    x.x, x.y, area.min.x, area.max.x, area.min.y, area.max.y
+                ),
+            });
+        }
+        match grid.slot_of(i) {
+            // molecular dynamics re-indexes the grid only when it rebuilds
+            // its Verlet list; Monte Carlo keeps it exact after every move
+            Some(s) if s.pos == x || !expect.hard_core => {}
+            Some(s) => {
+                return Err(Violation {
+                    particle: i,
+                    message: format!(
+                        "the neighbour grid has it at ({}, {}), the particle store at ({}, {})",
+                        s.pos.x, s.pos.y, x.x, x.y
+                    ),
+                });
+            }
+            None => {
+                return Err(Violation {
+                    particle: i,
+                    message: format!(
+                        "active at ({}, {}) but missing from the neighbour grid",
+                        x.x, x.y
+                    ),
+                });
+            }
+        }
+    }
+    if grid.len() != active {
+        return Err(Violation {
+            particle: 0,
+            message: format!(
+                "the neighbour grid holds {} particles, {active} are active",
+                grid.len()
+            ),
+        });
+    }
+    if expect.hard_core {
+        match world.find_overlap() {
+            None => {}
+            Some(Overlap::Pair(i, j)) => {
+                let d = grid.image(p.position[i] - p.position[j]).length();
+                return Err(Violation {
+                    particle: i,
+                    message: format!(
+                        "overlaps particle {j}: centres {d} apart, radii {} + {} (positions ({}, {}) and ({}, {}))",
+                        p.radius[i],
+                        p.radius[j],
+                        p.position[i].x,
+                        p.position[i].y,
+                        p.position[j].x,
+                        p.position[j].y
+                    ),
+                });
+            }
+            Some(Overlap::Boundary { particle, boundary }) => {
+                let s = world.scene().boundaries()[boundary].surface(p.position[particle]);
+                return Err(Violation {
+                    particle,
+                    message: format!(
+                        "overlaps boundary {boundary}: centre at ({}, {}) is {} from its surface, radius {}",
+                        p.position[particle].x,
+                        p.position[particle].y,
+                        s.distance,
+                        p.radius[particle]
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}

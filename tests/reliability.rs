@@ -1,0 +1,573 @@
+//! Long runs survive kills: resume, checkpoints, the folder lock, atomic
+//! writes, and the invariant checks of `--check`.
+//!
+//! The kill tests start the real binary, kill it with SIGKILL (or SIGINT)
+//! in the middle of a replica or of a sweep, run the same command again,
+//! and compare every result file byte for byte with an uninterrupted run.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use discflow::core::invariants::{self, Expectations};
+use discflow::core::{AcceptanceRule, DVec2, ParticleState, SimRng, World};
+use discflow::scenarios::{load_file, replica};
+use serde::{Deserialize, Serialize};
+
+/// A broken rule for the invariant tests: accepts every move, overlaps
+/// included, while claiming (by default) to be hard-core.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct AcceptAll {}
+
+#[typetag::serde]
+impl AcceptanceRule for AcceptAll {
+    fn accept(&mut self, _i: usize, _f: DVec2, _t: DVec2, _w: &World, _r: &mut SimRng) -> bool {
+        true
+    }
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scenario(name: &str) -> String {
+    root().join("scenarios").join(name).display().to_string()
+}
+
+fn command(args: &[String]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_discflow"));
+    c.args(args).env_remove("RUST_BACKTRACE");
+    c
+}
+
+fn run(args: &[String]) -> Output {
+    command(args).output().expect("the binary runs")
+}
+
+fn spawn(args: &[String]) -> Child {
+    command(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Waits (up to a minute) until `ready` holds, polling.
+fn wait_for(what: &str, mut ready: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !ready() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "timed out waiting for {what}"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn json_files(dir: &Path) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| {
+                    p.extension().is_some_and(|x| x == "json")
+                        && !p.file_name().unwrap().to_string_lossy().starts_with('.')
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+/// Every result file of `b` equals the one of `a`, byte for byte.
+fn assert_same_results(a: &Path, b: &Path) {
+    for f in ["summary.json", "summary.csv", "run.json", "scenario.toml"] {
+        let (x, y) = (a.join(f), b.join(f));
+        assert_eq!(
+            std::fs::read(&x).unwrap_or_else(|e| panic!("{}: {e}", x.display())),
+            std::fs::read(&y).unwrap_or_else(|e| panic!("{}: {e}", y.display())),
+            "{f} differs"
+        );
+    }
+    let (ra, rb) = (
+        json_files(&a.join("replicas")),
+        json_files(&b.join("replicas")),
+    );
+    assert_eq!(ra.len(), rb.len(), "replica counts differ");
+    assert!(!ra.is_empty());
+    for (x, y) in ra.iter().zip(&rb) {
+        assert_eq!(x.file_name(), y.file_name());
+        assert_eq!(
+            std::fs::read(x).unwrap(),
+            std::fs::read(y).unwrap(),
+            "{} differs",
+            x.display()
+        );
+    }
+    assert!(
+        json_files(&b.join("checkpoints")).is_empty(),
+        "checkpoints of finished replicas are removed"
+    );
+}
+
+fn args(base: &[&str], out: &Path) -> Vec<String> {
+    let mut v: Vec<String> = base.iter().map(|s| s.to_string()).collect();
+    v.push("--out".into());
+    v.push(out.display().to_string());
+    v.push("--quiet".into());
+    v
+}
+
+/// A Monte Carlo replica long enough to be killed in the middle, with
+/// every observer that keeps a partial result, checkpointed often (or only
+/// when interrupted).
+fn mc_args(checkpoints: bool) -> Vec<String> {
+    let mut v: Vec<String> = vec![
+        "run".into(),
+        scenario("snapshot/small-hopper.toml"),
+        "--set".into(),
+        "run.measure=60000".into(),
+        "--set".into(),
+        "observers.1={type=\"EgressIntervals\"}".into(),
+        "--set".into(),
+        "observers.2={type=\"HitStatistics\"}".into(),
+        "--threads".into(),
+        "2".into(),
+    ];
+    if checkpoints {
+        v.extend(["--set".into(), "run.checkpoint=5000".into()]);
+    }
+    v
+}
+
+#[test]
+fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = mc_args(true);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let mut child = spawn(&args(&base, &killed));
+    let cp = killed.join("checkpoints/p0000-r0000.json");
+    wait_for("a checkpoint", || cp.exists());
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(
+        json_files(&killed.join("replicas")).len() < 2,
+        "killed before the end"
+    );
+    let o = run(&args(&base, &killed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_results(&whole, &killed);
+}
+
+#[test]
+fn molecular_dynamics_replica_killed_with_sigkill_resumes_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "run",
+        &scenario("bench/md-hopper.toml"),
+        "--set",
+        "particles.0.count=500",
+        "--set",
+        "model.dt=0.01",
+        "--set",
+        "run.warmup=100",
+        "--set",
+        "run.measure=500",
+        "--set",
+        "run.checkpoint=10",
+        "--set",
+        "observers=[{type=\"FlowRate\"}, {type=\"EgressIntervals\"}]",
+        "--replicas",
+        "2",
+        "--threads",
+        "2",
+    ]
+    .map(String::from);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(whole.join("summary.json")).unwrap();
+    assert!(summary.contains("\"egress\""), "{summary}");
+
+    let mut child = spawn(&args(&base, &killed));
+    // a checkpoint from the measurement window, with the observers' state
+    let cp = killed.join("checkpoints/p0000-r0001.json");
+    wait_for("a checkpoint in the measurement window", || {
+        std::fs::read_to_string(&cp).is_ok_and(|t| t.contains("\"Measure\""))
+    });
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let o = run(&args(&base, &killed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).is_empty(),
+        "--quiet prints nothing: {}",
+        stderr(&o)
+    );
+    assert_same_results(&whole, &killed);
+}
+
+#[test]
+fn sweep_killed_between_replicas_redoes_only_what_is_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "run",
+        &scenario("snapshot/small-sweep.toml"),
+        "--replicas",
+        "6",
+        "--set",
+        "run.measure=8000",
+        "--threads",
+        "1",
+    ]
+    .map(String::from);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let total = json_files(&whole.join("replicas")).len();
+    assert!(total >= 12, "{total} replicas");
+
+    let mut child = spawn(&args(&base, &killed));
+    wait_for("three finished replicas", || {
+        json_files(&killed.join("replicas")).len() >= 3
+    });
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let kept: Vec<(PathBuf, Vec<u8>)> = json_files(&killed.join("replicas"))
+        .into_iter()
+        .map(|p| {
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect();
+    assert!(kept.len() < total, "killed before the end");
+    // every file visible is a whole result: writes are atomic
+    for (p, bytes) in &kept {
+        serde_json::from_slice::<serde_json::Value>(bytes)
+            .unwrap_or_else(|e| panic!("{} is partial: {e}", p.display()));
+    }
+
+    let mut resumed = command(&base.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let o = resumed
+        .args(["--out", &killed.display().to_string()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let message = stderr(&o);
+    assert!(
+        message.contains(&format!(
+            "resuming {}: {} of {total} replicas already finished",
+            killed.display(),
+            kept.len()
+        )),
+        "{message}"
+    );
+    // finished replicas were read back, not rerun: "[k/n]" lines count only the others
+    let reran = message.lines().filter(|l| l.starts_with('[')).count();
+    assert_eq!(reran, total - kept.len(), "{message}");
+    assert_same_results(&whole, &killed);
+}
+
+#[test]
+fn ctrl_c_saves_checkpoints_says_how_to_resume_and_the_resumed_run_matches() {
+    let dir = tempfile::tempdir().unwrap();
+    // no periodic checkpoints: the one written on Ctrl-C is all there is
+    let base = mc_args(false);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, stopped) = (dir.path().join("whole"), dir.path().join("stopped"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let child = spawn(&args(&base, &stopped));
+    wait_for("the run to start", || stopped.join("run.json").exists());
+    std::thread::sleep(Duration::from_millis(300));
+    let pid = child.id().to_string();
+    let sent = Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    assert!(sent.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(&format!(
+            "error: interrupted: 0 of 2 replicas finished, 2 saved in checkpoints under {}; run the same command again to resume",
+            stopped.join("checkpoints").display()
+        )),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(&args(&base, &stopped));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_results(&whole, &stopped);
+}
+
+#[test]
+fn a_changed_scenario_is_refused_on_an_existing_folder_unless_fresh() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let small = scenario("snapshot/small-hopper.toml");
+    let first = args(&["run", &small], &out);
+    assert!(run(&first).status.success());
+    let changed = args(&["run", &small, "--set", "run.measure=2000"], &out);
+    let o = run(&changed);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    let want_start = format!(
+        "error: {}: this output folder holds results of a different scenario (scenario hash ",
+        out.display()
+    );
+    assert!(msg.starts_with(&want_start), "{msg}");
+    assert!(
+        msg.trim_end().ends_with(
+            "); choose another --out, or add --fresh to discard what it holds and start over"
+        ),
+        "{msg}"
+    );
+    // the folder is untouched by the refused run
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"cycles\": 3000"), "{summary}");
+
+    let mut fresh = changed.clone();
+    fresh.push("--fresh".into());
+    let o = run(&fresh);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"cycles\": 2000"), "{summary}");
+
+    // the same command again: nothing to run, same bytes
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    let o = run(&changed);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+}
+
+#[test]
+fn a_second_process_on_the_same_folder_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    let lock = discflow::scenarios::runner::lock_output(&out).expect("first lock");
+    let o = run(&args(
+        &["run", &scenario("snapshot/small-hopper.toml")],
+        &out,
+    ));
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(
+        stderr(&o).trim_end(),
+        format!(
+            "error: {}: another discflow process is writing into this folder (it holds .lock); \
+             wait for it to finish or choose another --out",
+            out.display()
+        )
+    );
+    drop(lock);
+    let o = run(&args(
+        &["run", &scenario("snapshot/small-hopper.toml")],
+        &out,
+    ));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn an_unwritable_output_folder_fails_before_any_simulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let out = file.join("out");
+    let o = run(&[
+        "run".into(),
+        scenario("snapshot/small-hopper.toml"),
+        "--set".into(),
+        "run.measure=100000000".into(),
+        "--out".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    assert!(
+        msg.starts_with(&format!(
+            "error: {}: cannot create the output folder: ",
+            out.display()
+        )),
+        "{msg}"
+    );
+}
+
+#[test]
+fn check_option_passes_on_healthy_runs_and_changes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = scenario("snapshot/small-hopper.toml");
+    let (plain, checked) = (dir.path().join("plain"), dir.path().join("checked"));
+    assert!(run(&args(&["run", &small], &plain)).status.success());
+    let o = run(&args(&["run", &small, "--check", "50"], &checked));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_results(&plain, &checked);
+    // soft discs overlap by design: MD checks N, NaN and the domain only
+    let md = args(
+        &[
+            "run",
+            &scenario("bench/md-hopper.toml"),
+            "--set",
+            "particles.0.count=300",
+            "--set",
+            "model.dt=0.01",
+            "--set",
+            "run.warmup=20",
+            "--set",
+            "run.measure=50",
+            "--check",
+            "100",
+        ],
+        &dir.path().join("md"),
+    );
+    let o = run(&md);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+// ---- every invariant check fires on a deliberately corrupted state ----
+
+fn healthy_world() -> discflow::core::World {
+    let loaded = load_file(&root().join("scenarios/snapshot/small-hopper.toml"), &[]).unwrap();
+    let world = replica::initial_world(&loaded, 7).unwrap();
+    invariants::check(&world, expect(&world)).expect("a placed world is healthy");
+    world
+}
+
+fn expect(world: &discflow::core::World) -> Expectations {
+    Expectations {
+        hard_core: true,
+        count: world.len(),
+    }
+}
+
+fn violation(world: &discflow::core::World) -> String {
+    invariants::check(world, expect(world))
+        .expect_err("the corruption is found")
+        .to_string()
+}
+
+#[test]
+fn invariant_check_finds_two_overlapping_discs() {
+    let mut w = healthy_world();
+    let to = w.position(1) + DVec2::new(0.3, 0.0);
+    w.move_to(0, to);
+    let v = violation(&w);
+    assert!(
+        v.starts_with("particle 0: overlaps particle 1: centres 0.3"),
+        "{v}"
+    );
+}
+
+#[test]
+fn invariant_check_finds_a_disc_in_a_wall() {
+    let mut w = healthy_world();
+    // particle 0 pushed towards the hopper wall until its centre is 0.1 from it
+    let p = w.position(0);
+    let s = w.scene().boundaries()[0].surface(p);
+    w.move_to(0, p - s.normal * (s.distance - 0.1));
+    let v = violation(&w);
+    assert!(
+        v.starts_with("particle 0: overlaps boundary 0: centre at ("),
+        "{v}"
+    );
+    assert!(v.ends_with(" from its surface, radius 0.5"), "{v}");
+}
+
+#[test]
+fn invariant_check_finds_a_nan() {
+    let mut w = healthy_world();
+    w.particles_mut().velocity[3] = DVec2::new(f64::NAN, 0.0);
+    assert!(
+        violation(&w).starts_with("particle 3: not a finite number: position ("),
+        "{}",
+        violation(&w)
+    );
+}
+
+#[test]
+fn invariant_check_finds_a_disc_outside_the_domain() {
+    let mut w = healthy_world();
+    w.particles_mut().position[4] = DVec2::new(1.0e6, 5.0);
+    w.rebuild_grid();
+    let v = violation(&w);
+    assert!(
+        v.starts_with("particle 4: outside the domain: position (1000000, 5)"),
+        "{v}"
+    );
+}
+
+#[test]
+fn invariant_check_finds_a_grid_out_of_step_with_the_particles() {
+    let mut w = healthy_world();
+    // moved behind the grid's back
+    w.particles_mut().position[2] += DVec2::new(1e-3, 0.0);
+    let v = violation(&w);
+    assert!(
+        v.starts_with("particle 2: the neighbour grid has it at ("),
+        "{v}"
+    );
+
+    let mut w = healthy_world();
+    w.particles_mut().state[6] = ParticleState::Waiting;
+    let v = violation(&w);
+    assert_eq!(
+        v,
+        "particle 6: waiting outside the system but still in the neighbour grid"
+    );
+}
+
+#[test]
+fn invariant_check_finds_a_lost_particle() {
+    let w = healthy_world();
+    let v = invariants::check(
+        &w,
+        Expectations {
+            hard_core: true,
+            count: w.len() + 1,
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        v.starts_with("particle 0: N is not conserved: 200 particles"),
+        "{v}"
+    );
+}
+
+#[test]
+fn a_broken_invariant_stops_the_run_with_the_step_and_the_particle() {
+    // an acceptance rule that accepts everything, but claims to be hard-core:
+    // --check must catch the first overlap it creates
+    let loaded = load_file(
+        &root().join("scenarios/snapshot/small-hopper.toml"),
+        &[discflow::scenarios::Override::parse("model.acceptance={type=\"AcceptAll\"}").unwrap()],
+    );
+    let loaded = loaded.unwrap_or_else(|e| panic!("{e}"));
+    let err = replica::run_with(
+        &loaded,
+        "p0000",
+        0,
+        1,
+        replica::ReplicaControl {
+            check_every: Some(1),
+            ..Default::default()
+        },
+    )
+    .expect_err("the overlap is caught");
+    let msg = err.to_string();
+    assert!(
+        msg.starts_with("step 1: invariant broken: particle "),
+        "{msg}"
+    );
+    assert!(msg.contains("overlaps"), "{msg}");
+}
