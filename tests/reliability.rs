@@ -113,6 +113,27 @@ fn assert_same_results(a: &Path, b: &Path) {
         json_files(&b.join("checkpoints")).is_empty(),
         "checkpoints of finished replicas are removed"
     );
+    let listing = |d: &Path| -> Vec<PathBuf> {
+        let mut v: Vec<PathBuf> = std::fs::read_dir(d.join("trajectories"))
+            .map(|r| r.filter_map(|e| e.ok()).map(|e| e.path()).collect())
+            .unwrap_or_default();
+        v.sort();
+        v
+    };
+    let (ta, tb) = (listing(a), listing(b));
+    assert_eq!(
+        ta.iter().map(|p| p.file_name()).collect::<Vec<_>>(),
+        tb.iter().map(|p| p.file_name()).collect::<Vec<_>>(),
+        "trajectory files differ"
+    );
+    for (x, y) in ta.iter().zip(&tb) {
+        assert!(x.extension().is_some_and(|e| e == "xyz"), "{}", x.display());
+        assert!(
+            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+            "{} differs",
+            y.display()
+        );
+    }
 }
 
 fn args(base: &[&str], out: &Path) -> Vec<String> {
@@ -140,7 +161,12 @@ fn mc_args(checkpoints: bool) -> Vec<String> {
         "2".into(),
     ];
     if checkpoints {
-        v.extend(["--set".into(), "run.checkpoint=5000".into()]);
+        v.extend([
+            "--set".into(),
+            "run.checkpoint=5000".into(),
+            "--set".into(),
+            "observers.3={type=\"Trajectory\", every=7000, final=true}".into(),
+        ]);
     }
     v
 }
@@ -166,6 +192,12 @@ fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
     let o = run(&args(&base, &killed));
     assert!(o.status.success(), "{}", stderr(&o));
     assert_same_results(&whole, &killed);
+    let frames = std::fs::read_to_string(whole.join("trajectories/p0000-r0001.xyz"))
+        .unwrap()
+        .matches("Properties=")
+        .count();
+    // measured steps 0, 7000, ..., 56000 and the final 60000
+    assert_eq!(frames, 10);
 }
 
 #[test]
@@ -570,4 +602,110 @@ fn a_broken_invariant_stops_the_run_with_the_step_and_the_particle() {
         "{msg}"
     );
     assert!(msg.contains("overlaps"), "{msg}");
+}
+
+// ---- trajectories as the start of another scenario ----
+
+#[test]
+fn a_trajectory_frame_starts_another_scenario_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("first");
+    let small = scenario("snapshot/small-hopper.toml");
+    let o = run(&args(
+        &[
+            "run",
+            &small,
+            "--set",
+            "observers.1={type=\"Trajectory\", final=true}",
+        ],
+        &first,
+    ));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = first.join("trajectories/p0000-r0000.xyz");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(
+        text.matches("Properties=").count(),
+        2,
+        "start and final frames"
+    );
+
+    let placement = format!(
+        "placement={{type=\"FromFile\", file=\"{}\"}}",
+        file.display()
+    );
+    let loaded = load_file(
+        &root().join("scenarios/snapshot/small-hopper.toml"),
+        &[discflow::scenarios::Override::parse(&placement).unwrap()],
+    )
+    .unwrap();
+    let world = replica::initial_world(&loaded, 99).unwrap();
+    // every number comes back bit for bit: the final frame's particle lines
+    let last = text.rsplit("Properties=").next().unwrap();
+    for (i, line) in last.lines().skip(1).enumerate() {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let p = world.particles();
+        assert_eq!(
+            f[1].parse::<f64>().unwrap().to_bits(),
+            p.position[i].x.to_bits()
+        );
+        assert_eq!(
+            f[2].parse::<f64>().unwrap().to_bits(),
+            p.position[i].y.to_bits()
+        );
+        let streak = f[9].parse::<i64>().unwrap() + f[10].parse::<i64>().unwrap();
+        assert_eq!(streak, p.streak[i], "counters of disc {i}");
+    }
+    invariants::check(&world, expect(&world)).unwrap();
+    // and a run from it works
+    let o = run(&args(
+        &["run", &small, "--set", &placement],
+        &dir.path().join("second"),
+    ));
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_trajectory_with_overlapping_discs_is_refused_on_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("overlap.xyz");
+    std::fs::write(
+        &file,
+        "2\nProperties=species:S:1:pos:R:3:radius:R:1\nD 0 10 0 0.5\nD 0.6 10 0 0.5\n",
+    )
+    .unwrap();
+    let small = root().join("scenarios/snapshot/small-hopper.toml");
+    let set = |s: &str| discflow::scenarios::Override::parse(s).unwrap();
+    let loaded = load_file(
+        &small,
+        &[
+            set(&format!(
+                "placement={{type=\"FromFile\", file=\"{}\"}}",
+                file.display()
+            )),
+            set("particles.0.count=2"),
+        ],
+    )
+    .unwrap();
+    let err = replica::initial_world(&loaded, 1).unwrap_err();
+    assert_eq!(err.field, "placement.file");
+    assert_eq!(
+        err.message,
+        format!(
+            "{} (frame -1 of 1, line 1): discs 0 and 1 overlap by 0.4; for soft discs allow it with placement.overlap_tolerance",
+            file.display()
+        )
+    );
+    // a tolerance lets a soft-disc state through
+    let loaded = load_file(
+        &small,
+        &[
+            set(&format!(
+                "placement={{type=\"FromFile\", file=\"{}\", overlap_tolerance=0.5}}",
+                file.display()
+            )),
+            set("particles.0.count=2"),
+        ],
+    )
+    .unwrap();
+    assert!(replica::initial_world(&loaded, 1).is_ok());
 }

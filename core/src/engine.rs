@@ -230,6 +230,11 @@ impl Engine {
         )
     }
 
+    /// The observers, in scenario order (to tell them where files go).
+    pub fn observers_mut(&mut self) -> &mut [Box<dyn Observer>] {
+        &mut self.observers
+    }
+
     /// Where the run is.
     pub fn run_state(&self) -> RunState {
         self.state

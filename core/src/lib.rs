@@ -42,6 +42,7 @@ pub mod reinjection;
 pub mod rng;
 pub mod scene;
 pub mod world;
+pub mod xyz;
 
 pub use acceptance::AcceptanceRule;
 pub use any::AsAny;

@@ -23,6 +23,12 @@ pub trait Observer: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
         Ok(())
     }
 
+    /// Called once per replica, before [`Observer::setup`], by runs that
+    /// keep files (`discflow run`): the output folder and the replica's
+    /// name (`p0000-r0000`). Observers that write files of their own put
+    /// them under `dir`; the default ignores it.
+    fn set_output(&mut self, _dir: &std::path::Path, _replica: &str) {}
+
     /// Called once, when the measurement window starts.
     fn setup(&mut self, _world: &World, _plan: &RunPlan) -> Result<()> {
         Ok(())

@@ -7,10 +7,11 @@
 //!   [`discflow_core::AcceptanceRule`];
 //! - proposals: [`GaussianTetris`], [`UniformDisc`];
 //! - acceptance rules: [`HardCore`];
-//! - placements: [`RandomSequential`], [`Lattice`];
+//! - placements: [`RandomSequential`], [`Lattice`], [`FromFile`];
 //! - [`MolecularDynamics`]: frictionless soft discs (SPEC §3) with the
 //!   [`LinearSpringDashpot`] contact and a Verlet [`NeighborList`].
 
+pub mod from_file;
 pub mod gaussian_tetris;
 pub mod hard_core;
 pub mod lattice;
@@ -21,6 +22,7 @@ pub mod neighbor_list;
 pub mod random_sequential;
 pub mod uniform_disc;
 
+pub use from_file::FromFile;
 pub use lattice::Lattice;
 pub use linear_spring_dashpot::LinearSpringDashpot;
 pub use molecular_dynamics::{MdDynamics, MolecularDynamics};

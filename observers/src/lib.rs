@@ -6,7 +6,8 @@
 //! - [`FlowRate`]: egress per unit model time, with block averages to check
 //!   the steady state;
 //! - [`EgressIntervals`]: time lapses between egress events and their CCDF;
-//! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF.
+//! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF;
+//! - [`Trajectory`]: frames in extended XYZ for OVITO, or to start another run.
 
 pub mod egress_intervals;
 pub mod flow_rate;
@@ -14,8 +15,10 @@ pub mod histogram;
 pub mod hit_statistics;
 pub mod state;
 pub mod stats;
+pub mod trajectory;
 
 pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
 pub use histogram::{Ccdf, Histogram};
 pub use hit_statistics::{HitStatistics, HitStatisticsResult};
+pub use trajectory::{Trajectory, TrajectoryResult};

@@ -81,6 +81,8 @@ pub struct ReplicaControl<'a> {
     pub on_checkpoint: Option<CheckpointSink<'a>>,
     /// Check the invariants every this many steps (`--check K`).
     pub check_every: Option<u64>,
+    /// The output folder, for observers that write files of their own.
+    pub output: Option<&'a std::path::Path>,
 }
 
 /// Runs one replica of a run set: `stem` names the set, `seed` is the run's seed.
@@ -114,6 +116,12 @@ pub fn run_with(
     ctl: ReplicaControl<'_>,
 ) -> discflow_core::Result<ReplicaResult> {
     let mut engine = engine(loaded, seed)?;
+    if let Some(dir) = ctl.output {
+        let name = format!("{stem}-r{replica:04}");
+        for o in engine.observers_mut() {
+            o.set_output(dir, &name);
+        }
+    }
     if let Some(cp) = ctl.resume {
         engine.restore(cp, &loaded.plan)?;
     }

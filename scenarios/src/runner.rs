@@ -290,6 +290,8 @@ fn claim_output(out: &Path, record: &RunRecord, fresh: bool) -> Result<(), RunEr
         )),
         Some(Ok(_)) => None,
     };
+    // a folder with no result and no checkpoint has nothing to lose
+    let conflict = conflict.filter(|_| has_results);
     if fresh {
         for sub in ["replicas", "checkpoints"] {
             let dir = out.join(sub);
@@ -527,6 +529,7 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
                 resume,
                 on_checkpoint: Some(&mut sink),
                 check_every: opts.check_every,
+                output: Some(&opts.out),
             },
         );
         if matches!(outcome, Err(discflow_core::Error::Interrupted)) {

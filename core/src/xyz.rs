@@ -1,0 +1,263 @@
+//! Extended XYZ frames: what the `Trajectory` observer writes and the
+//! `FromFile` placement reads. OVITO and ASE open them as they are.
+//!
+//! ```text
+//! 3
+//! Properties=species:S:1:pos:R:3:velo:R:3:radius:R:1:diameter:R:1:n_hit:I:1:n_no_hit:I:1:active:I:1 Step=1000 Time=1000 Origin="-41.5 0 0" Lattice="83 0 0 0 83 0 0 0 1" pbc="F F F"
+//! D 0.25 3.5 0 0 0 0 0.5 1 -2 0 1
+//! ...
+//! ```
+//!
+//! Numbers are written in Rust's shortest round-trip form, so a frame read
+//! back gives exactly the positions that were written.
+
+use std::fmt::Write;
+
+use glam::DVec2;
+
+use crate::particles::ParticleState;
+use crate::world::World;
+
+/// The columns discflow writes.
+pub const PROPERTIES: &str =
+    "species:S:1:pos:R:3:velo:R:3:radius:R:1:diameter:R:1:n_hit:I:1:n_no_hit:I:1:active:I:1";
+
+/// Appends one frame of `world` to `out`.
+pub fn write_frame(out: &mut String, world: &World, step: u64, time: f64) {
+    let p = world.particles();
+    let a = world.scene().area();
+    let size = a.max - a.min;
+    let pbc = if world.scene().periodic().is_some() {
+        "T T F"
+    } else {
+        "F F F"
+    };
+    let _ = writeln!(out, "{}", p.len());
+    let _ = writeln!(
+        out,
+        "Properties={PROPERTIES} Step={step} Time={time} Origin=\"{} {} 0\" Lattice=\"{} 0 0 0 {} 0 0 0 1\" pbc=\"{pbc}\"",
+        a.min.x, a.min.y, size.x, size.y
+    );
+    for i in 0..p.len() {
+        let (x, v) = (p.position[i], p.velocity[i]);
+        let _ = writeln!(
+            out,
+            "D {} {} 0 {} {} 0 {} {} {} {} {}",
+            x.x,
+            x.y,
+            v.x,
+            v.y,
+            p.radius[i],
+            p.diameter[i],
+            p.n_hit(i),
+            p.n_no_hit(i),
+            u8::from(p.state[i] == ParticleState::Active)
+        );
+    }
+}
+
+/// One particle of a frame read back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disc {
+    /// Centre.
+    pub position: DVec2,
+    /// Velocity (zero when the file has none).
+    pub velocity: DVec2,
+    /// Diameter, from `diameter` or twice `radius`.
+    pub diameter: f64,
+    /// `n_no_hit` minus `|n_hit|` in one number, as [`crate::Particles::streak`].
+    pub streak: i64,
+    /// Whether it is inside the system (`active`, default 1).
+    pub active: bool,
+}
+
+/// One frame read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// The line the frame starts on (1-based).
+    pub line: usize,
+    /// Its particles.
+    pub discs: Vec<Disc>,
+}
+
+/// Where each needed property sits in a particle line.
+#[derive(Debug, Default)]
+struct Columns {
+    pos: Option<usize>,
+    velo: Option<usize>,
+    radius: Option<usize>,
+    diameter: Option<usize>,
+    n_hit: Option<usize>,
+    n_no_hit: Option<usize>,
+    active: Option<usize>,
+    width: usize,
+}
+
+fn columns(comment: &str, line: usize) -> Result<Columns, String> {
+    let spec = comment
+        .split_whitespace()
+        .find_map(|t| t.strip_prefix("Properties="))
+        .ok_or_else(|| format!("line {line}: no Properties= on the frame's comment line"))?;
+    let parts: Vec<&str> = spec.split(':').collect();
+    if parts.len() % 3 != 0 {
+        return Err(format!(
+            "line {line}: Properties={spec}: expected name:type:count triples"
+        ));
+    }
+    let mut c = Columns::default();
+    let mut at = 0usize;
+    for t in parts.chunks(3) {
+        let count: usize = t[2]
+            .parse()
+            .map_err(|_| format!("line {line}: Properties: `{}` is not a count", t[2]))?;
+        let slot = match t[0].to_ascii_lowercase().as_str() {
+            "pos" => Some(&mut c.pos),
+            "velo" | "vel" | "velocities" => Some(&mut c.velo),
+            "radius" => Some(&mut c.radius),
+            "diameter" => Some(&mut c.diameter),
+            "n_hit" => Some(&mut c.n_hit),
+            "n_no_hit" => Some(&mut c.n_no_hit),
+            "active" => Some(&mut c.active),
+            _ => None,
+        };
+        if let Some(s) = slot {
+            *s = Some(at);
+        }
+        at += count;
+    }
+    if c.pos.is_none() {
+        return Err(format!("line {line}: Properties has no pos column"));
+    }
+    if c.radius.is_none() && c.diameter.is_none() {
+        return Err(format!(
+            "line {line}: Properties has neither a radius nor a diameter column"
+        ));
+    }
+    c.width = at;
+    Ok(c)
+}
+
+fn disc(fields: &[&str], c: &Columns, line: usize) -> Result<Disc, String> {
+    if fields.len() < c.width {
+        return Err(format!(
+            "line {line}: expected {} columns, found {}",
+            c.width,
+            fields.len()
+        ));
+    }
+    let num = |k: usize| -> Result<f64, String> {
+        let v: f64 = fields[k]
+            .parse()
+            .map_err(|_| format!("line {line}: `{}` is not a number", fields[k]))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!(
+                "line {line}: `{}` is not a finite number",
+                fields[k]
+            ))
+        }
+    };
+    let int = |k: usize| -> Result<i64, String> {
+        fields[k]
+            .parse()
+            .map_err(|_| format!("line {line}: `{}` is not a whole number", fields[k]))
+    };
+    let pos = c.pos.unwrap_or(0);
+    let position = DVec2::new(num(pos)?, num(pos + 1)?);
+    let velocity = match c.velo {
+        Some(k) => DVec2::new(num(k)?, num(k + 1)?),
+        None => DVec2::ZERO,
+    };
+    let diameter = match (c.diameter, c.radius) {
+        (Some(k), _) => num(k)?,
+        (None, Some(k)) => 2.0 * num(k)?,
+        (None, None) => 0.0,
+    };
+    if diameter <= 0.0 {
+        return Err(format!(
+            "line {line}: expected a positive diameter, got {diameter}"
+        ));
+    }
+    let n_hit = c.n_hit.map(int).transpose()?.unwrap_or(0);
+    let n_no_hit = c.n_no_hit.map(int).transpose()?.unwrap_or(0);
+    if n_hit > 0 || n_no_hit < 0 || (n_hit != 0 && n_no_hit != 0) {
+        return Err(format!(
+            "line {line}: n_hit = {n_hit}, n_no_hit = {n_no_hit}: expected n_hit <= 0, n_no_hit >= 0, one of them 0"
+        ));
+    }
+    let active = match c.active {
+        Some(k) => match fields[k] {
+            "1" | "T" | "true" => true,
+            "0" | "F" | "false" => false,
+            other => return Err(format!("line {line}: active is `{other}`, expected 1 or 0")),
+        },
+        None => true,
+    };
+    Ok(Disc {
+        position,
+        velocity,
+        diameter,
+        streak: n_hit + n_no_hit,
+        active,
+    })
+}
+
+/// Reads frame `index` of an extended-XYZ text (negative: from the end,
+/// -1 being the last), and how many frames the text has. Errors name the
+/// line.
+pub fn read_frame(text: &str, index: i64) -> Result<(Frame, usize), String> {
+    let mut frames: Vec<(usize, usize)> = Vec::new(); // (line number, index into `all`)
+    let all: Vec<&str> = text.lines().collect();
+    // first pass: where each frame starts (counts only), so that a big file
+    // is parsed fully for one frame only
+    let mut k = 0usize;
+    while k < all.len() {
+        let head = all[k].trim();
+        if head.is_empty() {
+            k += 1;
+            continue;
+        }
+        let n: usize = head.parse().map_err(|_| {
+            format!(
+                "line {}: expected the number of particles of a frame, found `{head}`",
+                k + 1
+            )
+        })?;
+        if k + 1 + n >= all.len() {
+            return Err(format!(
+                "line {}: the frame announces {n} particles (and a comment line) but only {} lines follow",
+                k + 1,
+                all.len() - k - 1
+            ));
+        }
+        frames.push((k + 1, k));
+        k += 2 + n;
+    }
+    if frames.is_empty() {
+        return Err("the file holds no frame".to_string());
+    }
+    let count = frames.len();
+    let pick = if index < 0 {
+        count as i64 + index
+    } else {
+        index
+    };
+    if pick < 0 || pick >= count as i64 {
+        return Err(format!(
+            "frame {index} does not exist: the file holds {count} frame{} (0 to {}, or -1 for the last)",
+            if count == 1 { "" } else { "s" },
+            count - 1
+        ));
+    }
+    let (line, start) = frames[pick as usize];
+    let n: usize = all[start].trim().parse().unwrap_or(0);
+    let c = columns(all[start + 1], line + 1)?;
+    let mut discs = Vec::with_capacity(n);
+    for j in 0..n {
+        let l = start + 2 + j;
+        let fields: Vec<&str> = all[l].split_whitespace().collect();
+        discs.push(disc(&fields, &c, l + 1)?);
+    }
+    Ok((Frame { line, discs }, count))
+}

@@ -1,0 +1,179 @@
+//! The initial state read from an extended-XYZ file (a `Trajectory` frame).
+
+use discflow_core::{
+    DVec2, FieldError, Placement, PluginInfo, PluginKind, SimRng, World, inventory, xyz,
+};
+use serde::{Deserialize, Serialize};
+
+/// Starts from a frame of an extended-XYZ file, such as one written by the
+/// `Trajectory` observer: positions, and velocities and counters when the
+/// file has them. The file's discs must match the scenario's
+/// `[[particles]]` groups (the same number of discs of each diameter); each
+/// disc takes its diameter from the file and its mass from its group.
+/// Discs must not overlap each other or a boundary by more than
+/// `overlap_tolerance` (0 for hard discs; allow the small overlaps of a
+/// settled soft-disc state with, say, 0.05).
+///
+/// `file` is relative to the working directory.
+///
+/// ```toml
+/// [placement]
+/// type = "FromFile"
+/// file = "results/settle/trajectories/p0000-r0000.xyz"
+/// frame = -1                 # optional: the last frame
+/// overlap_tolerance = 0.0    # optional
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FromFile {
+    /// The extended-XYZ file.
+    pub file: String,
+    /// Which frame: 0 the first, -1 the last.
+    #[serde(default = "default_frame")]
+    pub frame: i64,
+    /// Largest overlap accepted, in units of length.
+    #[serde(default)]
+    pub overlap_tolerance: f64,
+}
+
+fn default_frame() -> i64 {
+    -1
+}
+
+#[typetag::serde]
+impl Placement for FromFile {
+    fn validate(&self) -> Result<(), FieldError> {
+        if self.file.trim().is_empty() {
+            return Err(FieldError::new(
+                "file",
+                "expected the path of an extended-XYZ file",
+            ));
+        }
+        discflow_core::error::non_negative("overlap_tolerance", self.overlap_tolerance)
+    }
+
+    fn place(&self, world: &mut World, _rng: &mut SimRng) -> Result<(), FieldError> {
+        let text = std::fs::read_to_string(&self.file).map_err(|e| {
+            FieldError::new("placement.file", format!("cannot read {}: {e}", self.file))
+        })?;
+        let (frame, count) = xyz::read_frame(&text, self.frame)
+            .map_err(|e| FieldError::new("placement.file", format!("{}: {e}", self.file)))?;
+        let here = format!(
+            "{} (frame {} of {count}, line {})",
+            self.file, self.frame, frame.line
+        );
+        let n = world.len();
+        if frame.discs.len() != n {
+            return Err(FieldError::new(
+                "placement.file",
+                format!(
+                    "{here} holds {} discs, the scenario's [[particles]] {n}",
+                    frame.discs.len()
+                ),
+            ));
+        }
+        // match diameters to the groups: group k has the k-th (diameter,
+        // mass, group id) and as many discs as the scenario says
+        let p = world.particles();
+        let mut kinds: Vec<(f64, f64, u16, usize)> = Vec::new();
+        for i in 0..n {
+            match kinds.iter_mut().find(|k| k.2 == p.group[i]) {
+                Some(k) => k.3 += 1,
+                None => kinds.push((p.diameter[i], p.mass[i], p.group[i], 1)),
+            }
+        }
+        let mut assigned = Vec::with_capacity(n);
+        for (i, d) in frame.discs.iter().enumerate() {
+            let tol = 1e-9 * d.diameter.max(1.0);
+            let Some(k) = kinds
+                .iter_mut()
+                .find(|k| (k.0 - d.diameter).abs() <= tol && k.3 > 0)
+            else {
+                let wanted: Vec<String> = kinds.iter().map(|k| format!("{}", k.0)).collect();
+                return Err(FieldError::new(
+                    "placement.file",
+                    format!(
+                        "{here}: disc {i} has diameter {}, but the scenario's groups (diameters {}) have no disc of it left",
+                        d.diameter,
+                        wanted.join(", ")
+                    ),
+                ));
+            };
+            k.3 -= 1;
+            assigned.push((k.0, k.1, k.2));
+        }
+        {
+            let p = world.particles_mut();
+            for (i, (d, m, g)) in assigned.into_iter().enumerate() {
+                p.diameter[i] = d;
+                p.radius[i] = 0.5 * d;
+                p.mass[i] = m;
+                p.group[i] = g;
+                p.velocity[i] = frame.discs[i].velocity;
+                p.streak[i] = frame.discs[i].streak;
+            }
+        }
+        let area = world.scene().area();
+        for (i, d) in frame.discs.iter().enumerate() {
+            if !d.active {
+                continue;
+            }
+            let x = d.position;
+            let inside = x.x >= area.min.x
+                && x.x <= area.max.x
+                && x.y >= area.min.y
+                && x.y <= area.max.y + (area.max.y - area.min.y);
+            if !inside {
+                return Err(FieldError::new(
+                    "placement.file",
+                    format!(
+                        "{here}: disc {i} at ({}, {}) is outside the scenario's geometry",
+                        x.x, x.y
+                    ),
+                ));
+            }
+            world.activate(i, x);
+        }
+        check_overlaps(world, self.overlap_tolerance)
+            .map_err(|m| FieldError::new("placement.file", format!("{here}: {m}")))
+    }
+}
+
+/// Brute force, like the `--check` invariants: the first overlap deeper
+/// than `tolerance`.
+fn check_overlaps(world: &World, tolerance: f64) -> Result<(), String> {
+    let p = world.particles();
+    let active: Vec<usize> = (0..p.len())
+        .filter(|&i| p.state[i] == discflow_core::ParticleState::Active)
+        .collect();
+    let hint = if tolerance == 0.0 {
+        "; for soft discs allow it with placement.overlap_tolerance"
+    } else {
+        ""
+    };
+    for (k, &i) in active.iter().enumerate() {
+        for (b, boundary) in world.scene().boundaries().iter().enumerate() {
+            let depth = p.radius[i] - boundary.surface(p.position[i]).distance;
+            if depth > tolerance {
+                return Err(format!("disc {i} overlaps boundary {b} by {depth}{hint}"));
+            }
+        }
+        for &j in &active[k + 1..] {
+            let d: DVec2 = world.grid().image(p.position[i] - p.position[j]);
+            let depth = p.radius[i] + p.radius[j] - d.length();
+            if depth > tolerance {
+                return Err(format!("discs {i} and {j} overlap by {depth}{hint}"));
+            }
+        }
+    }
+    Ok(())
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Placement,
+        name: "FromFile",
+        summary: "the initial state from a frame of an extended-XYZ file (a Trajectory), checked for overlaps",
+        example: "type = \"FromFile\"\nfile = \"results/settle/trajectories/p0000-r0000.xyz\"\nframe = -1                # optional: the last frame\noverlap_tolerance = 0.0   # optional",
+    }
+}
