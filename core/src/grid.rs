@@ -136,6 +136,23 @@ pub struct CellGrid {
     home: Vec<u32>,
 }
 
+/// The most cells a grid has (about 4 million: 512 MiB of slots). A larger
+/// area gets larger cells: slower neighbour scans, same results.
+pub const MAX_CELLS: i64 = 1 << 22;
+
+/// Shrinks an `nx` × `ny` layout to at most [`MAX_CELLS`] cells, keeping
+/// its aspect.
+fn limit_cells(nx: i32, ny: i32) -> (i32, i32) {
+    let cells = nx as i64 * ny as i64;
+    if cells <= MAX_CELLS {
+        return (nx, ny);
+    }
+    let f = (MAX_CELLS as f64 / cells as f64).sqrt();
+    let nx = ((nx as f64 * f).floor() as i32).max(1);
+    let ny = ((MAX_CELLS / nx as i64) as i32).clamp(1, ny);
+    (nx, ny)
+}
+
 impl CellGrid {
     /// A grid over `area` with cells of side at least `cell`, for `n` particles.
     pub fn new(area: Aabb, cell: f64, n: usize) -> Self {
@@ -143,6 +160,7 @@ impl CellGrid {
         let size = area.size();
         let nx = ((size.x / cell).floor() as i32).clamp(1, 1 << 14);
         let ny = ((size.y / cell).floor() as i32).clamp(1, 1 << 14);
+        let (nx, ny) = limit_cells(nx, ny);
         // stretch the cells to tile the area exactly (never below `cell`)
         let cell = (size.x / nx as f64).max(size.y / ny as f64).max(cell);
         Self::with_layout(area.min, DVec2::splat(cell), None, (nx, ny), n)
@@ -161,7 +179,8 @@ impl CellGrid {
                 size.x, size.y
             ));
         }
-        let (nx, ny) = (nx.min(1 << 14), ny.min(1 << 14));
+        let (nx, ny) = limit_cells(nx.min(1 << 14), ny.min(1 << 14));
+        let (nx, ny) = (nx.max(3), ny.max(3));
         let cell = DVec2::new(size.x / nx as f64, size.y / ny as f64);
         let periodic = Some(Periodic {
             size,
