@@ -95,3 +95,82 @@ fn every_good_file_loads_and_places() {
         }
     }
 }
+
+/// The command-line half of the harness: every file under `tests/bad/cli/`
+/// is a command line, one argument per line after its comment lines, with
+/// the exit code and the exact first line of stderr it must give:
+///
+/// ```text
+/// # expect: error: invalid value '0' for '--threads <N>': 0 is not in 1..4294967295
+/// # code: 2
+/// run
+/// {small}
+/// --threads
+/// 0
+/// ```
+///
+/// `{small}` is the small snapshot scenario, `{tmp}` an empty folder (the
+/// working directory).
+#[test]
+fn every_bad_command_line_fails_with_its_stated_message() {
+    let bless = std::env::var_os("DISCFLOW_BLESS").is_some();
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad/cli");
+    let mut all: Vec<_> = std::fs::read_dir(&dir)
+        .expect("tests/bad/cli exists")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "args"))
+        .collect();
+    all.sort();
+    assert!(
+        all.len() >= 20,
+        "the harness holds {} command lines",
+        all.len()
+    );
+    let small = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/snapshot/small-hopper.toml")
+        .display()
+        .to_string();
+    let mut failures = Vec::new();
+    for path in all {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let fill = |s: &str| {
+            s.replace("{small}", &small)
+                .replace("{tmp}", &tmp.path().display().to_string())
+        };
+        let (mut expect, mut code, mut args) = (None, None, Vec::new());
+        for line in text.lines() {
+            if let Some(e) = line.strip_prefix("# expect: ") {
+                expect = Some(fill(e));
+            } else if let Some(c) = line.strip_prefix("# code: ") {
+                code = c.trim().parse::<i32>().ok();
+            } else if !line.starts_with('#') {
+                args.push(fill(line));
+            }
+        }
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_discflow"))
+            .args(&args)
+            .current_dir(tmp.path())
+            .output()
+            .expect("the binary runs");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        let first = stderr.lines().next().unwrap_or("").to_string();
+        let got_code = out.status.code();
+        if bless {
+            println!("{name}\n  # expect: {first}\n  # code: {got_code:?}");
+            continue;
+        }
+        if out.status.success() {
+            failures.push(format!("{name}: succeeded"));
+        } else if got_code != code {
+            failures.push(format!("{name}: exit code {got_code:?}, want {code:?}"));
+        } else if Some(&first) != expect.as_ref() {
+            failures.push(format!(
+                "{name}:\n  want: {}\n  got:  {first}",
+                expect.unwrap_or_default()
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}

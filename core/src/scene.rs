@@ -111,8 +111,10 @@ impl Scene {
         };
         let cell = cell.max(max_diameter);
         let mut periodic = None;
+        let mut periodic_at = 0;
         for (i, b) in boundaries.iter().enumerate() {
             if let Some(bx) = b.periodic() {
+                periodic_at = i;
                 if periodic.is_some() {
                     return Err(FieldError::new(
                         format!("boundaries.{i}"),
@@ -125,7 +127,7 @@ impl Scene {
         let (area, template) = match periodic {
             Some(bx) => {
                 let grid = CellGrid::periodic(bx, cell, 0)
-                    .map_err(|m| FieldError::new("boundaries", m))?;
+                    .map_err(|m| FieldError::new(format!("boundaries.{periodic_at}"), m))?;
                 (bx, grid)
             }
             None => {
