@@ -16,6 +16,7 @@ mod example;
 mod merge;
 mod plugins;
 mod run;
+mod slurm;
 mod snapshot;
 
 use std::ffi::OsString;
@@ -62,6 +63,8 @@ enum Command {
     },
     /// Draw a hopper with its discs coloured by n_hit / n_no_hit (paper Fig. 1b).
     Snapshot(snapshot::SnapshotArgs),
+    /// Submit a sweep to SLURM: a job array of shards and a merge job after it.
+    Slurm(slurm::SlurmArgs),
 }
 
 /// Options shared by the commands that load a scenario.
@@ -118,8 +121,9 @@ struct CheckArgs {
 /// stderr; exit code 0 on success, 2 for bad input, 1 when a run failed.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Ctrl-C: every running replica saves a checkpoint, then the run
-    // reports how to resume; a second Ctrl-C ends the process at once.
+    // Ctrl-C (and SIGTERM, as sent by a scheduler at a time limit or on
+    // pre-emption): every running replica saves a checkpoint, then the run
+    // reports how to resume; a second signal ends the process at once.
     let _ = ctrlc::set_handler(|| {
         static SEEN: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
         if SEEN.swap(true, std::sync::atomic::Ordering::SeqCst) {
@@ -195,6 +199,7 @@ pub fn dispatch(cli: Cli) -> Result<(), Failure> {
         Some(Command::Merge(a)) => merge::merge(a),
         Some(Command::Plot { dir }) => merge::plot(&dir),
         Some(Command::Snapshot(a)) => snapshot::snapshot(a),
+        Some(Command::Slurm(a)) => slurm::slurm(a),
     }
 }
 
