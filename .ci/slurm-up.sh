@@ -10,7 +10,8 @@ dir=${DISCFLOW_SLURM_DIR:-/tmp/discflow-slurm}
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
         echo "installing slurm-wlm and munge" >&2
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >&2
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >&2 \
+            || { apt-get update -qq >&2 && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >&2; }
     else
         echo "slurm-up: slurmctld/munged not installed (apt-get install slurm-wlm munge)" >&2
         exit 1
