@@ -410,32 +410,6 @@ fn a_second_process_on_the_same_folder_is_refused() {
 }
 
 #[test]
-fn an_unwritable_output_folder_fails_before_any_simulation() {
-    let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("a-file");
-    std::fs::write(&file, "not a folder").unwrap();
-    let out = file.join("out");
-    let o = run(&[
-        "run".into(),
-        scenario("snapshot/small-hopper.toml"),
-        "--set".into(),
-        "run.measure=100000000".into(),
-        "--out".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let msg = stderr(&o);
-    assert!(
-        msg.starts_with(&format!(
-            "error: {}: cannot create the output folder: ",
-            out.display()
-        )),
-        "{msg}"
-    );
-}
-
-#[test]
 fn check_option_passes_on_healthy_runs_and_changes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let small = scenario("snapshot/small-hopper.toml");

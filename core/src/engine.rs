@@ -336,7 +336,7 @@ impl Engine {
         ticker: &mut Ticker<'_>,
         ctl: &mut ControlRest<'_, '_>,
     ) -> Result<()> {
-        if ctl.check_every.is_some_and(|k| global % k == 0) {
+        if ctl.check_every.is_some_and(|k| global.is_multiple_of(k)) {
             invariants::check(
                 &self.world,
                 Expectations {
@@ -350,12 +350,15 @@ impl Engine {
             })?;
         }
         let stop = ticker.tick();
-        let due = ctl.checkpoint_every.is_some_and(|k| global % k == 0) && global < total;
-        if stop || due {
-            if let Some(sink) = ctl.on_checkpoint.as_mut() {
-                let cp = self.checkpoint()?;
-                sink(&cp)?;
-            }
+        let due = ctl
+            .checkpoint_every
+            .is_some_and(|k| global.is_multiple_of(k))
+            && global < total;
+        if (stop || due)
+            && let Some(sink) = ctl.on_checkpoint.as_mut()
+        {
+            let cp = self.checkpoint()?;
+            sink(&cp)?;
         }
         if stop {
             ticker.flush(0);
@@ -464,10 +467,13 @@ impl Engine {
     }
 }
 
+/// A checkpoint receiver.
+type CheckpointFn<'a> = dyn FnMut(&Checkpoint) -> Result<()> + 'a;
+
 /// The parts of [`RunControl`] the step loop consults.
 struct ControlRest<'a, 'b> {
     checkpoint_every: Option<u64>,
-    on_checkpoint: Option<&'b mut (dyn FnMut(&Checkpoint) -> Result<()> + 'a)>,
+    on_checkpoint: Option<&'b mut CheckpointFn<'a>>,
     check_every: Option<u64>,
     hard_core: bool,
 }

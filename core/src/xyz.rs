@@ -99,7 +99,7 @@ fn columns(comment: &str, line: usize) -> Result<Columns, String> {
         .find_map(|t| t.strip_prefix("Properties="))
         .ok_or_else(|| format!("line {line}: no Properties= on the frame's comment line"))?;
     let parts: Vec<&str> = spec.split(':').collect();
-    if parts.len() % 3 != 0 {
+    if !parts.len().is_multiple_of(3) {
         return Err(format!(
             "line {line}: Properties={spec}: expected name:type:count triples"
         ));

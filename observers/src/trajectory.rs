@@ -204,7 +204,10 @@ impl Observer for Trajectory {
     }
 
     fn observe(&mut self, world: &World, info: &StepInfo) {
-        let due = self.run.every_steps.is_some_and(|k| info.step % k == 0);
+        let due = self
+            .run
+            .every_steps
+            .is_some_and(|k| info.step.is_multiple_of(k));
         let text = if due {
             Self::frame(world, info.step, self.run.step_time)
         } else {

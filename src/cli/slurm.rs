@@ -94,12 +94,12 @@ pub(super) fn slurm(args: SlurmArgs) -> Result<(), Failure> {
     if let Some(t) = &args.time {
         check_time(t)?;
     }
-    if let Some(p) = &args.partition {
-        if p.is_empty() || p.chars().any(|c| c.is_whitespace() || c == '\'') {
-            return Err(Failure::input(format!(
-                "--partition {p:?}: expected a partition name"
-            )));
-        }
+    if let Some(p) = &args.partition
+        && (p.is_empty() || p.chars().any(|c| c.is_whitespace() || c == '\''))
+    {
+        return Err(Failure::input(format!(
+            "--partition {p:?}: expected a partition name"
+        )));
     }
     let study = args.common.study(Some(&args.scenario))?;
     let pairs = study.tasks().len();
