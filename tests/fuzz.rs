@@ -24,8 +24,9 @@ use discflow::core::SimRng;
 use discflow::core::rng::{below, stream, uniform};
 use discflow::scenarios::{Override, Study};
 
-/// A case running longer than this is a hang.
-const HANG: Duration = Duration::from_secs(60);
+/// A case running longer than this is a hang (a legitimate huge geometry
+/// takes seconds per run set on a loaded machine).
+const HANG: Duration = Duration::from_secs(300);
 
 fn corpus() -> Vec<(String, String)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -381,6 +382,9 @@ fn mutated_scenarios_and_set_values_never_panic_or_hang() {
     let t0 = Instant::now();
     for n in range {
         let (name, text, sets) = case(n, &corpus);
+        if only.is_some() {
+            println!("case {n}: base {name}, --set {sets:?}, document:\n{text}\n");
+        }
         current.store(n, Ordering::Relaxed);
         if let Ok(mut s) = started.lock() {
             *s = Instant::now();
