@@ -211,3 +211,23 @@ fn snapshot_draws_the_hopper() {
     // one circle per disc at least (plus the obstacle)
     assert!(svg.matches("<circle").count() > 200, "too few circles");
 }
+
+#[test]
+fn a_sweep_set_on_the_command_line_is_not_a_parameter_of_its_points() {
+    use discflow::scenarios::{Override, Study};
+    let overrides = [
+        Override::parse("sweep.\"boundaries.1.height\"=[9.0, 10.0, 11.0]").unwrap(),
+        Override::parse("run.measure=2000").unwrap(),
+    ];
+    let study = Study::load_file(Path::new(&sweep()), &overrides).unwrap();
+    assert_eq!(study.points.len(), 3 * 2, "three heights times two alphas");
+    for set in &study.runs {
+        let keys: Vec<&String> = set.loaded.params.keys().collect();
+        assert!(
+            keys.iter().all(|k| !k.starts_with("sweep")),
+            "{}: {keys:?}",
+            set.stem
+        );
+        assert_eq!(set.loaded.params["run.measure"], 2000);
+    }
+}

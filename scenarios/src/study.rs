@@ -227,7 +227,13 @@ impl Study {
         let plot: PlotSpec = typed(meta.get("plot"), "plot", &at)?.unwrap_or_default();
         check_meta(&sweep, &normalize, &companions, &plot, &at)?;
 
-        let cli_params = load::params_of(overrides);
+        // overrides of the study tables shape the study; they are not
+        // parameters of its systems (no `sweep."model.dt"` column)
+        let mut cli_params = load::params_of(overrides);
+        cli_params.retain(|path, _| {
+            let head = path.split('.').next().unwrap_or("");
+            !matches!(head, "sweep" | "normalize" | "companions" | "plot")
+        });
         let mut runs = Vec::new();
         let mut points = Vec::new();
         let mut reference_of: BTreeMap<String, usize> = BTreeMap::new();
