@@ -683,3 +683,39 @@ fn a_trajectory_with_overlapping_discs_is_refused_on_load() {
     .unwrap();
     assert!(replica::initial_world(&loaded, 1).is_ok());
 }
+
+/// An observer written without checkpoint support.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Forgetful {}
+
+#[typetag::serde]
+impl discflow::core::Observer for Forgetful {
+    fn finish(
+        &mut self,
+        _w: &World,
+        _p: &discflow::core::RunPlan,
+    ) -> discflow::core::Result<discflow::core::serde_json::Value> {
+        Ok(discflow::core::serde_json::Value::Null)
+    }
+}
+
+#[test]
+fn checkpoints_with_an_observer_that_cannot_be_saved_fail_at_load_time() {
+    let set = |s: &str| discflow::scenarios::Override::parse(s).unwrap();
+    let small = root().join("scenarios/snapshot/small-hopper.toml");
+    let with = |extra: &[&str]| {
+        let mut o = vec![set("observers.1={type=\"Forgetful\"}")];
+        o.extend(extra.iter().map(|s| set(s)));
+        load_file(&small, &o)
+    };
+    // without run.checkpoint it is fine
+    assert!(with(&[]).is_ok());
+    let err = with(&["run.checkpoint=1000"]).unwrap_err().to_string();
+    assert_eq!(
+        err,
+        format!(
+            "{}: observers.1: observer Forgetful cannot save checkpoints (it does not implement save_state), but run.checkpoint is set (set by --set observers.1={{type=\"Forgetful\"}})",
+            small.display()
+        )
+    );
+}
