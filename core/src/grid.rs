@@ -552,6 +552,32 @@ mod tests {
     }
 
     #[test]
+    fn periodic_queries_agree_with_a_brute_force_minimum_image_scan() {
+        // discs near every edge and corner, probes inside and just outside
+        let area = Aabb::new(DVec2::new(-3.0, 1.0), DVec2::new(4.5, 8.5));
+        let n = 60;
+        let mut g = CellGrid::periodic(area, 1.0, n).unwrap();
+        let per = *g.periodicity().unwrap();
+        let mut rng = crate::rng::stream(11, 0);
+        let mut u = || crate::rng::uniform(&mut rng);
+        let mut pos = Vec::new();
+        for i in 0..n {
+            let p = DVec2::new(-3.0 + 7.5 * u(), 1.0 + 7.5 * u());
+            g.insert(i, p, 0.5);
+            pos.push(p);
+        }
+        for k in 0..200_000u32 {
+            let q = DVec2::new(-3.1 + 7.7 * u(), 0.9 + 7.7 * u());
+            let exclude = k % 70;
+            let brute = pos
+                .iter()
+                .enumerate()
+                .any(|(i, p)| i as u32 != exclude && per.image(q - *p).length() < 1.0);
+            assert_eq!(g.overlaps_any(q, 0.5, exclude), brute, "at {q}");
+        }
+    }
+
+    #[test]
     fn fast_floor_matches_floor() {
         for x in [
             -2.5,
