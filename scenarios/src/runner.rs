@@ -167,13 +167,17 @@ static RUNNING: Mutex<Vec<Weak<AtomicBool>>> = Mutex::new(Vec::new());
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Asks every run in progress to stop at its next progress report, saving
-/// each unfinished replica in a checkpoint (for a Ctrl-C handler).
-pub fn interrupt_all() {
+/// each unfinished replica in a checkpoint (for a Ctrl-C handler). Returns
+/// whether any run was in progress.
+pub fn interrupt_all() -> bool {
     INTERRUPTED.store(true, Ordering::SeqCst);
     let runs = RUNNING.lock().unwrap_or_else(|p| p.into_inner());
+    let mut any = false;
     for flag in runs.iter().filter_map(Weak::upgrade) {
         flag.store(true, Ordering::SeqCst);
+        any = true;
     }
+    any
 }
 
 fn register_stop_flag() -> Arc<AtomicBool> {

@@ -129,8 +129,11 @@ pub fn main() -> ExitCode {
         if SEEN.swap(true, std::sync::atomic::Ordering::SeqCst) {
             std::process::exit(130);
         }
+        if !discflow_scenarios::runner::interrupt_all() {
+            // nothing to save (bench, merge, plot, or before a run started)
+            std::process::exit(130);
+        }
         eprintln!("\ninterrupted: saving checkpoints (Ctrl-C again to quit at once)");
-        discflow_scenarios::runner::interrupt_all();
     });
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
