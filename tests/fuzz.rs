@@ -13,6 +13,7 @@
 //! cargo test --release --test fuzz                           # 3000 cases (CI)
 //! DISCFLOW_FUZZ_CASES=1000000 cargo test --release --test fuzz -- --nocapture
 //! DISCFLOW_FUZZ_CASE=12345 cargo test --release --test fuzz -- --nocapture   # replay one
+//! DISCFLOW_FUZZ_START=500000 DISCFLOW_FUZZ_CASES=1000 ...                   # a range
 //! ```
 
 use std::panic::AssertUnwindSafe;
@@ -352,9 +353,13 @@ fn mutated_scenarios_and_set_values_never_panic_or_hang() {
     let only: Option<u64> = std::env::var("DISCFLOW_FUZZ_CASE")
         .ok()
         .and_then(|v| v.parse().ok());
+    let start: u64 = std::env::var("DISCFLOW_FUZZ_START")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
     let range = match only {
         Some(k) => k..k + 1,
-        None => 0..cases,
+        None => start..start + cases,
     };
 
     // the watchdog: a case that takes longer than HANG is a hang
@@ -388,6 +393,9 @@ fn mutated_scenarios_and_set_values_never_panic_or_hang() {
         current.store(n, Ordering::Relaxed);
         if let Ok(mut s) = started.lock() {
             *s = Instant::now();
+        }
+        if n % 10_000 == 0 && n > start {
+            eprintln!("fuzz: cases {start}..{n} passed");
         }
         let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| load(&name, &text, &sets)));
         match outcome {

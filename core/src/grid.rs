@@ -136,9 +136,10 @@ pub struct CellGrid {
     home: Vec<u32>,
 }
 
-/// The most cells a grid has (about 4 million: 512 MiB of slots). A larger
-/// area gets larger cells: slower neighbour scans, same results.
-pub const MAX_CELLS: i64 = 1 << 22;
+/// The most cells a grid has (about a million: 128 MiB of slots, room for
+/// a million dense discs). A larger area gets larger cells: slower
+/// neighbour scans, same results.
+pub const MAX_CELLS: i64 = 1 << 20;
 
 /// Shrinks an `nx` × `ny` layout to at most [`MAX_CELLS`] cells, keeping
 /// its aspect.
@@ -156,6 +157,10 @@ fn limit_cells(nx: i32, ny: i32) -> (i32, i32) {
 impl CellGrid {
     /// A grid over `area` with cells of side at least `cell`, for `n` particles.
     pub fn new(area: Aabb, cell: f64, n: usize) -> Self {
+        Self::new_sized(area, cell, n, true)
+    }
+
+    fn new_sized(area: Aabb, cell: f64, n: usize, alloc: bool) -> Self {
         assert!(cell > 0.0 && cell.is_finite(), "cell size must be positive");
         let size = area.size();
         let nx = ((size.x / cell).floor() as i32).clamp(1, 1 << 14);
@@ -163,13 +168,28 @@ impl CellGrid {
         let (nx, ny) = limit_cells(nx, ny);
         // stretch the cells to tile the area exactly (never below `cell`)
         let cell = (size.x / nx as f64).max(size.y / ny as f64).max(cell);
-        Self::with_layout(area.min, DVec2::splat(cell), None, (nx, ny), n)
+        Self::with_layout(area.min, DVec2::splat(cell), None, (nx, ny), n, alloc)
+    }
+
+    /// The layout [`CellGrid::new`] would have (dims, cell sizes), without
+    /// allocating its cells: for compiling a scene's cell lists.
+    pub fn layout(area: Aabb, cell: f64) -> Self {
+        Self::new_sized(area, cell, 0, false)
+    }
+
+    /// The layout of [`CellGrid::periodic`], without allocating its cells.
+    pub fn periodic_layout(area: Aabb, cell: f64) -> Result<Self, String> {
+        Self::periodic_sized(area, cell, 0, false)
     }
 
     /// A periodic grid over the box `area`: cells of sides at least `cell`
     /// that tile it exactly, at least three along each side (else a disc
     /// would meet its own images); `Err` says why not.
     pub fn periodic(area: Aabb, cell: f64, n: usize) -> Result<Self, String> {
+        Self::periodic_sized(area, cell, n, true)
+    }
+
+    fn periodic_sized(area: Aabb, cell: f64, n: usize, alloc: bool) -> Result<Self, String> {
         let size = area.size();
         let nx = (size.x / cell).floor() as i32;
         let ny = (size.y / cell).floor() as i32;
@@ -186,7 +206,14 @@ impl CellGrid {
             size,
             half: 0.5 * size,
         });
-        Ok(Self::with_layout(area.min, cell, periodic, (nx, ny), n))
+        Ok(Self::with_layout(
+            area.min,
+            cell,
+            periodic,
+            (nx, ny),
+            n,
+            alloc,
+        ))
     }
 
     fn with_layout(
@@ -195,9 +222,10 @@ impl CellGrid {
         periodic: Option<Periodic>,
         (nx, ny): (i32, i32),
         n: usize,
+        alloc: bool,
     ) -> Self {
         let capacity = 4;
-        let cells = (nx * ny) as usize;
+        let cells = if alloc { (nx * ny) as usize } else { 0 };
         Self {
             origin,
             cell,

@@ -48,6 +48,9 @@ pub struct Scene {
     cell_pieces: Vec<Piece>,
 }
 
+/// The largest extent of any boundary, in units of the largest disc diameter.
+pub const MAX_EXTENT: f64 = 1e7;
+
 impl Scene {
     /// Compiles `boundaries` for discs up to `max_diameter` and a grid of
     /// cells of side `cell` (at least `max_diameter`). Validates every
@@ -109,6 +112,23 @@ impl Scene {
                 "no boundary has a finite extent; add a container such as type = \"Hopper\"",
             ));
         };
+        // beyond this, positions lose the precision of a trial step and the
+        // cell lists the memory of the machine
+        let limit = MAX_EXTENT * max_diameter;
+        for (i, b) in boundaries.iter().enumerate() {
+            if let Some(bb) = b.bounds() {
+                let size = bb.size();
+                if !(size.x <= limit && size.y <= limit) {
+                    return Err(FieldError::new(
+                        format!("boundaries.{i}"),
+                        format!(
+                            "spans {:.3e} x {:.3e}: more than {MAX_EXTENT:e} disc diameters (lengths are in units of the disc diameter)",
+                            size.x, size.y
+                        ),
+                    ));
+                }
+            }
+        }
         let cell = cell.max(max_diameter);
         let mut periodic = None;
         let mut periodic_at = 0;
@@ -126,13 +146,13 @@ impl Scene {
         }
         let (area, template) = match periodic {
             Some(bx) => {
-                let grid = CellGrid::periodic(bx, cell, 0)
+                let grid = CellGrid::periodic_layout(bx, cell)
                     .map_err(|m| FieldError::new(format!("boundaries.{periodic_at}"), m))?;
                 (bx, grid)
             }
             None => {
                 let area = area.expand(2.0 * cell);
-                (area, CellGrid::new(area, cell, 0))
+                (area, CellGrid::layout(area, cell))
             }
         };
         let dims = template.dims();
