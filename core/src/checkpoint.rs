@@ -11,7 +11,10 @@
 //! and the Verlet list sorts its rows).
 
 use glam::DVec2;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
 
 use crate::engine::Phase;
 use crate::particles::{ParticleState, Particles};
@@ -92,5 +95,26 @@ impl Checkpoint {
             Phase::Warmup => self.run.done,
             Phase::Measure => warmup + self.run.done,
         }
+    }
+}
+
+/// Serialises a plugin's per-replica state for a checkpoint (for
+/// `Dynamics::save_state` and `Observer::save_state`).
+pub fn save_state<T: Serialize>(state: &T) -> Result<serde_json::Value> {
+    serde_json::to_value(state).map_err(|e| mismatch(format!("cannot save the state: {e}")))
+}
+
+/// Reads back what [`save_state`] wrote; `what` names the plugin in the
+/// error ("observer FlowRate").
+pub fn load_state<T: DeserializeOwned>(what: &str, state: serde_json::Value) -> Result<T> {
+    serde_json::from_value(state)
+        .map_err(|e| mismatch(format!("the saved state of {what} does not fit: {e}")))
+}
+
+/// A checkpoint that does not fit the scenario it is restored into.
+pub fn mismatch(message: impl std::fmt::Display) -> Error {
+    Error::Run {
+        step: 0,
+        message: format!("checkpoint: {message}"),
     }
 }

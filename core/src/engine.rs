@@ -263,9 +263,8 @@ impl Engine {
     /// (same scenario, same seed). The next [`Engine::run_with`] carries on
     /// where that run stopped.
     pub fn restore(&mut self, checkpoint: Checkpoint, plan: &RunPlan) -> Result<()> {
-        let bad = |message: String| Error::Run {
-            step: 0,
-            message: format!("the checkpoint does not fit this scenario: {message}"),
+        let bad = |message: String| {
+            crate::checkpoint::mismatch(format!("it does not fit this scenario: {message}"))
         };
         let cp = checkpoint;
         let n = self.world.len();
@@ -334,7 +333,7 @@ impl Engine {
         global: u64,
         total: u64,
         ticker: &mut Ticker<'_>,
-        ctl: &mut ControlRest<'_, '_>,
+        ctl: &mut RunControl<'_>,
     ) -> Result<()> {
         if ctl.check_every.is_some_and(|k| global.is_multiple_of(k)) {
             invariants::check(
@@ -368,28 +367,17 @@ impl Engine {
     }
 
     /// Runs (or continues, after [`Engine::restore`]) the plan under `ctl`.
-    pub fn run_with(&mut self, plan: &RunPlan, ctl: RunControl<'_>) -> Result<RunOutcome> {
+    pub fn run_with(&mut self, plan: &RunPlan, mut ctl: RunControl<'_>) -> Result<RunOutcome> {
         self.setup()?;
         let mut no_progress = |_: u64| {};
-        let RunControl {
-            progress,
-            stop,
-            checkpoint_every,
-            on_checkpoint,
-            check_every,
-            hard_core,
-        } = ctl;
+        // the ticker owns progress and stop; the step loop consults the rest
         let mut ticker = Ticker {
             pending: 0,
-            progress: progress.unwrap_or(&mut no_progress),
-            stop,
+            progress: ctl.progress.take().unwrap_or(&mut no_progress),
+            stop: ctl.stop.take(),
         };
-        let mut rest = ControlRest {
-            checkpoint_every: checkpoint_every.filter(|k| *k > 0),
-            on_checkpoint,
-            check_every: check_every.filter(|k| *k > 0),
-            hard_core,
-        };
+        ctl.checkpoint_every = ctl.checkpoint_every.filter(|k| *k > 0);
+        ctl.check_every = ctl.check_every.filter(|k| *k > 0);
         let total = plan.warmup + plan.measure;
         if self.state.phase == Phase::Warmup {
             while self.state.done < plan.warmup {
@@ -397,7 +385,7 @@ impl Engine {
                 self.dynamics
                     .step(&mut self.world, &mut self.rng, &mut self.events)?;
                 self.state.done += 1;
-                self.after_step(self.state.done, total, &mut ticker, &mut rest)?;
+                self.after_step(self.state.done, total, &mut ticker, &mut ctl)?;
             }
             ticker.flush(0);
             for o in &mut self.observers {
@@ -442,7 +430,7 @@ impl Engine {
                 ticker.tick();
                 break;
             }
-            self.after_step(plan.warmup + steps, total, &mut ticker, &mut rest)?;
+            self.after_step(plan.warmup + steps, total, &mut ticker, &mut ctl)?;
         }
         let st = self.state;
         let steps = st.done;
@@ -465,17 +453,6 @@ impl Engine {
             observers: results,
         })
     }
-}
-
-/// A checkpoint receiver.
-type CheckpointFn<'a> = dyn FnMut(&Checkpoint) -> Result<()> + 'a;
-
-/// The parts of [`RunControl`] the step loop consults.
-struct ControlRest<'a, 'b> {
-    checkpoint_every: Option<u64>,
-    on_checkpoint: Option<&'b mut CheckpointFn<'a>>,
-    check_every: Option<u64>,
-    hard_core: bool,
 }
 
 #[cfg(test)]

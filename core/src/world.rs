@@ -157,21 +157,30 @@ impl World {
     /// the first overlapping pair of active particles, or particle and
     /// boundary, found. O(N²); for tests and `--check`.
     pub fn find_overlap(&self) -> Option<Overlap> {
+        self.find_overlap_deeper(0.0)
+    }
+
+    /// [`World::find_overlap`] counting only overlaps deeper than
+    /// `tolerance` (soft discs loaded from a file).
+    pub fn find_overlap_deeper(&self, tolerance: f64) -> Option<Overlap> {
         let p = &self.particles;
         let active: Vec<usize> = (0..p.len())
             .filter(|&i| p.state[i] == ParticleState::Active)
             .collect();
         for (k, &i) in active.iter().enumerate() {
-            if let Some(b) = self.scene.overlapping_boundary(p.position[i], p.radius[i]) {
+            if let Some(b) = self
+                .scene
+                .overlapping_boundary(p.position[i], p.radius[i] - tolerance)
+            {
                 return Some(Overlap::Boundary {
                     particle: i,
                     boundary: b,
                 });
             }
             for &j in &active[k + 1..] {
-                let reach = p.radius[i] + p.radius[j];
+                let reach = p.radius[i] + p.radius[j] - tolerance;
                 let d = self.grid.image(p.position[i] - p.position[j]);
-                if d.length_squared() < reach * reach {
+                if reach > 0.0 && d.length_squared() < reach * reach {
                     return Some(Overlap::Pair(i, j));
                 }
             }

@@ -1,5 +1,6 @@
 //! The initial state read from an extended-XYZ file (a `Trajectory` frame).
 
+use discflow_core::world::Overlap;
 use discflow_core::{
     DVec2, FieldError, Placement, PluginInfo, PluginKind, SimRng, World, inventory, xyz,
 };
@@ -139,34 +140,30 @@ impl Placement for FromFile {
     }
 }
 
-/// Brute force, like the `--check` invariants: the first overlap deeper
-/// than `tolerance`.
+/// The first overlap deeper than `tolerance` ([`World::find_overlap_deeper`]),
+/// with its depth.
 fn check_overlaps(world: &World, tolerance: f64) -> Result<(), String> {
     let p = world.particles();
-    let active: Vec<usize> = (0..p.len())
-        .filter(|&i| p.state[i] == discflow_core::ParticleState::Active)
-        .collect();
     let hint = if tolerance == 0.0 {
         "; for soft discs allow it with placement.overlap_tolerance"
     } else {
         ""
     };
-    for (k, &i) in active.iter().enumerate() {
-        for (b, boundary) in world.scene().boundaries().iter().enumerate() {
-            let depth = p.radius[i] - boundary.surface(p.position[i]).distance;
-            if depth > tolerance {
-                return Err(format!("disc {i} overlaps boundary {b} by {depth}{hint}"));
-            }
-        }
-        for &j in &active[k + 1..] {
+    match world.find_overlap_deeper(tolerance) {
+        None => Ok(()),
+        Some(Overlap::Pair(i, j)) => {
             let d: DVec2 = world.grid().image(p.position[i] - p.position[j]);
             let depth = p.radius[i] + p.radius[j] - d.length();
-            if depth > tolerance {
-                return Err(format!("discs {i} and {j} overlap by {depth}{hint}"));
-            }
+            Err(format!("discs {i} and {j} overlap by {depth}{hint}"))
+        }
+        Some(Overlap::Boundary { particle, boundary }) => {
+            let s = world.scene().boundaries()[boundary].surface(p.position[particle]);
+            let depth = p.radius[particle] - s.distance;
+            Err(format!(
+                "disc {particle} overlaps boundary {boundary} by {depth}{hint}"
+            ))
         }
     }
-    Ok(())
 }
 
 inventory::submit! {

@@ -284,18 +284,17 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             waiting: self.waiting.iter().copied().collect(),
             step: self.step,
         };
-        serde_json::to_value(state).map_err(|e| state_error(self.step, e))
+        discflow_core::checkpoint::save_state(&state)
     }
 
     fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
-        let s: MdState = serde_json::from_value(state).map_err(|e| state_error(0, e))?;
+        let s: MdState = discflow_core::checkpoint::load_state("molecular dynamics", state)?;
         let n = world.len();
         if s.accel.len() != n || !s.neighbors.fits(n) || s.waiting.iter().any(|&i| i as usize >= n)
         {
-            return Err(state_error(
-                s.step,
-                format!("the saved molecular-dynamics state is not for {n} particles"),
-            ));
+            return Err(discflow_core::checkpoint::mismatch(format!(
+                "the saved molecular-dynamics state is not for {n} particles"
+            )));
         }
         self.accel = s.accel;
         // the list as it was: rebuilding it now would change the order in
@@ -472,11 +471,4 @@ struct MdState {
     neighbors: NeighborList,
     waiting: Vec<u32>,
     step: u64,
-}
-
-fn state_error(step: u64, e: impl std::fmt::Display) -> Error {
-    Error::Run {
-        step,
-        message: format!("checkpoint: {e}"),
-    }
 }

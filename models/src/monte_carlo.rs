@@ -236,21 +236,20 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             waiting: self.waiting.iter().copied().collect(),
             cycle: self.cycle,
         };
-        serde_json::to_value(state).map_err(|e| state_error(self.cycle, e))
+        discflow_core::checkpoint::save_state(&state)
     }
 
     fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
-        let s: McState = serde_json::from_value(state).map_err(|e| state_error(0, e))?;
+        let s: McState = discflow_core::checkpoint::load_state("Monte Carlo", state)?;
         let n = world.len();
         let ok = s.order.len() == n
             && s.skip.len() == n
             && s.order.iter().all(|&i| (i as usize) < n)
             && s.waiting.iter().all(|&i| (i as usize) < n);
         if !ok {
-            return Err(state_error(
-                s.cycle,
-                format!("the saved Monte Carlo state is not for {n} particles"),
-            ));
+            return Err(discflow_core::checkpoint::mismatch(format!(
+                "the saved Monte Carlo state is not for {n} particles"
+            )));
         }
         self.order = s.order;
         self.skip = s.skip;
@@ -308,11 +307,4 @@ struct McState {
     skip: Vec<u64>,
     waiting: Vec<u32>,
     cycle: u64,
-}
-
-fn state_error(step: u64, e: impl std::fmt::Display) -> discflow_core::Error {
-    discflow_core::Error::Run {
-        step,
-        message: format!("checkpoint: {e}"),
-    }
 }

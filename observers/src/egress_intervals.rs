@@ -86,7 +86,7 @@ impl Observer for EgressIntervals {
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
-        crate::state::save(&(
+        discflow_core::checkpoint::save_state(&(
             self.last,
             &self.intervals,
             self.events,
@@ -102,7 +102,7 @@ impl Observer for EgressIntervals {
             self.events,
             self.multi,
             self.multi_counted,
-        ) = crate::state::load("EgressIntervals", state)?;
+        ) = discflow_core::checkpoint::load_state("observer EgressIntervals", state)?;
         Ok(())
     }
 

@@ -87,16 +87,16 @@ impl Observer for FlowRate {
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
-        crate::state::save(&(&self.counts, self.steps))
+        discflow_core::checkpoint::save_state(&(&self.counts, self.steps))
     }
 
     fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
-        let (counts, steps): (Vec<u64>, u64) = crate::state::load("FlowRate", state)?;
+        let (counts, steps): (Vec<u64>, u64) =
+            discflow_core::checkpoint::load_state("observer FlowRate", state)?;
         if counts.len() != self.counts.len() || steps != self.steps {
-            return Err(discflow_core::Error::Run {
-                step: 0,
-                message: "checkpoint: the saved FlowRate blocks do not fit this scenario".into(),
-            });
+            return Err(discflow_core::checkpoint::mismatch(
+                "the saved FlowRate blocks do not fit this scenario",
+            ));
         }
         self.counts = counts;
         Ok(())

@@ -87,11 +87,11 @@ impl Observer for HitStatistics {
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
-        crate::state::save(&self.dense)
+        discflow_core::checkpoint::save_state(&self.dense)
     }
 
     fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
-        self.dense = crate::state::load("HitStatistics", state)?;
+        self.dense = discflow_core::checkpoint::load_state("observer HitStatistics", state)?;
         Ok(())
     }
 

@@ -13,7 +13,6 @@ pub mod egress_intervals;
 pub mod flow_rate;
 pub mod histogram;
 pub mod hit_statistics;
-pub mod state;
 pub mod stats;
 pub mod trajectory;
 

@@ -252,11 +252,11 @@ impl Observer for Trajectory {
             // the first frame is not on disk yet: the restored run writes it
             p = Progress::default();
         }
-        crate::state::save(&p)
+        discflow_core::checkpoint::save_state(&p)
     }
 
     fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
-        let p: Progress = crate::state::load("Trajectory", state)?;
+        let p: Progress = discflow_core::checkpoint::load_state("observer Trajectory", state)?;
         if p.frames == 0 {
             return Ok(()); // nothing written yet: start as a fresh replica
         }

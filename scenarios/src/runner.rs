@@ -486,14 +486,8 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
     let stop = register_stop_flag();
     let first_error: Mutex<Option<RunError>> = Mutex::new(None);
     let started = Instant::now();
-    let found: Vec<Mutex<Option<Found>>> = found.into_iter().map(|f| Mutex::new(Some(f))).collect();
 
-    let work = |(k, task): (usize, &Task)| -> Option<(Task, ReplicaResult)> {
-        let state = found[k]
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .take()
-            .unwrap_or(Found::Nothing);
+    let work = |(task, state): (&Task, Found)| -> Option<(Task, ReplicaResult)> {
         let resume = match state {
             Found::Finished(r) => return Some((*task, *r)),
             Found::Checkpoint(c) => Some(*c),
@@ -586,7 +580,7 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
         message: e.to_string(),
     })?;
     let finished: Vec<Option<(Task, ReplicaResult)>> =
-        pool.install(|| tasks.par_iter().enumerate().map(work).collect());
+        pool.install(|| tasks.par_iter().zip(found).map(work).collect());
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
