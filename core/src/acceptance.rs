@@ -20,6 +20,24 @@ pub trait AcceptanceRule: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
     fn accept(&mut self, i: usize, from: DVec2, to: DVec2, world: &World, rng: &mut SimRng)
     -> bool;
 
+    /// [`AcceptanceRule::accept`] given also `cell`, the raw grid
+    /// coordinates of `to` ([`crate::grid::CellGrid::raw_coords`]), which the
+    /// Monte Carlo loop has computed anyway and reuses to move the particle.
+    /// The default ignores them; a rule that queries the grid at `to` may
+    /// pass them on ([`World::overlaps_at`]) instead of computing them again.
+    #[inline(always)]
+    fn accept_at(
+        &mut self,
+        i: usize,
+        from: DVec2,
+        to: DVec2,
+        _cell: (i32, i32),
+        world: &World,
+        rng: &mut SimRng,
+    ) -> bool {
+        self.accept(i, from, to, world, rng)
+    }
+
     /// Checks the fields; the error names the field.
     fn validate(&self) -> Result<(), FieldError> {
         Ok(())

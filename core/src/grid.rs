@@ -2,11 +2,15 @@
 //!
 //! Cells are squares of side at least the largest interaction range, so every
 //! disc that can touch a point lies in the 3 × 3 block of cells around it.
-//! Each cell holds up to `capacity` slots, stored contiguously with the
-//! particle's position and radius, so a neighbour scan reads memory in order
-//! and never looks up the particle store. When a cell overflows (soft discs
-//! squeezed together, a user's exotic state) the grid rebuilds itself with
-//! twice the capacity: rare, and never a failure.
+//! Each cell holds up to `capacity` slots. Their centres are stored apart
+//! from everything else, four to a 64-byte line ([`Line`]: four x, then four
+//! y), so the overlap scan reads one cache line per cell and tests four slots
+//! with a few SSE2 instructions, without a branch per slot. The scan first
+//! compares against the largest radius in the grid, which is exact for equal
+//! discs and a superset otherwise; only a hit looks up the slot's own radius.
+//! When a cell overflows (soft discs squeezed together, a user's exotic state)
+//! the grid rebuilds itself with twice the capacity: rare, and never a
+//! failure.
 //!
 //! Points outside the grid's area are clamped into the border cells. Clamping
 //! never separates two points that are closer than one cell, so queries stay
@@ -22,24 +26,54 @@ use crate::geometry::Aabb;
 
 const NONE: u32 = u32::MAX;
 
-/// Whether a disc of `radius` at `pos` overlaps one of `slots` other than
-/// `exclude`; `image` maps a separation to the one to measure.
+/// The centres of four consecutive slots of one cell. An unused slot has its
+/// centre at infinity, which fails every distance test, so a scan reads
+/// whole lines.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Line {
+    x: [f64; 4],
+    y: [f64; 4],
+}
+
+const EMPTY_LINE: Line = Line {
+    x: [f64::INFINITY; 4],
+    y: [f64::INFINITY; 4],
+};
+
+/// Which of the four centres of `line` lie closer to `pos` than
+/// `sqrt(reach2)`: bit `k` for slot `k`. Each squared distance is
+/// `(pos - c).x² + (pos - c).y²`, the same operations in the same order as
+/// [`DVec2::length_squared`] of the separation, so equal bit for bit.
 #[inline(always)]
-fn any_overlap(
-    slots: &[Slot],
-    pos: DVec2,
-    radius: f64,
-    exclude: u32,
-    image: impl Fn(DVec2) -> DVec2,
-) -> bool {
-    for s in slots {
-        let d = image(pos - s.pos);
-        let reach = radius + s.radius;
-        if d.length_squared() < reach * reach && s.id != exclude {
-            return true;
+fn line_hits(line: &Line, pos: DVec2, reach2: f64) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of every x86-64 target; `Line` is 64-byte
+        // aligned, so each pair of lanes is 16-byte aligned.
+        unsafe {
+            let (px, py, r2) = (_mm_set1_pd(pos.x), _mm_set1_pd(pos.y), _mm_set1_pd(reach2));
+            let dx01 = _mm_sub_pd(px, _mm_load_pd(line.x.as_ptr()));
+            let dx23 = _mm_sub_pd(px, _mm_load_pd(line.x.as_ptr().add(2)));
+            let dy01 = _mm_sub_pd(py, _mm_load_pd(line.y.as_ptr()));
+            let dy23 = _mm_sub_pd(py, _mm_load_pd(line.y.as_ptr().add(2)));
+            let d01 = _mm_add_pd(_mm_mul_pd(dx01, dx01), _mm_mul_pd(dy01, dy01));
+            let d23 = _mm_add_pd(_mm_mul_pd(dx23, dx23), _mm_mul_pd(dy23, dy23));
+            let lo = _mm_movemask_pd(_mm_cmplt_pd(d01, r2)) as u32;
+            let hi = _mm_movemask_pd(_mm_cmplt_pd(d23, r2)) as u32;
+            lo | hi << 2
         }
     }
-    false
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut hits = 0;
+        for k in 0..4 {
+            let d = pos - DVec2::new(line.x[k], line.y[k]);
+            hits |= ((d.length_squared() < reach2) as u32) << k;
+        }
+        hits
+    }
 }
 
 /// `i` wrapped into `0..n` (no integer division: the hot path calls this a
@@ -69,13 +103,48 @@ fn neighbours(c: i32, n: i32) -> [i32; 3] {
 /// SSE4.1 `roundsd`) makes for `floor`; saturates like `as`.
 #[inline(always)]
 fn fast_floor(x: f64) -> i32 {
+    // SSE2 truncation answers `i32::MIN` for NaN and out-of-range input,
+    // where `as` saturates; only that (cold) case takes the saturating path.
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvttsd_si32, _mm_set_sd};
+        // SAFETY: SSE2 is part of every x86-64 target.
+        let t = unsafe { _mm_cvttsd_si32(_mm_set_sd(x)) };
+        if t != i32::MIN {
+            return t - (x < t as f64) as i32;
+        }
+    }
     let t = x as i32;
     t.saturating_sub((x < t as f64) as i32)
 }
 
-/// One particle's entry in a cell.
+/// `(q.x.floor() as i32, q.y.floor() as i32)`, both at once with SSE2 where
+/// that is exact (every value truncates in range); [`fast_floor`] otherwise.
+#[inline(always)]
+fn floor2(q: DVec2) -> (i32, i32) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of every x86-64 target.
+        let (t, f) = unsafe {
+            let v = _mm_set_pd(q.y, q.x);
+            let t = _mm_cvttpd_epi32(v);
+            // -1 in the lanes that truncated upwards (negative, not whole)
+            let up = _mm_castpd_si128(_mm_cmplt_pd(v, _mm_cvtepi32_pd(t)));
+            let f = _mm_add_epi32(t, _mm_shuffle_epi32::<0b10_00_10_00>(up));
+            let lanes = |x: __m128i| (_mm_cvtsi128_si32(x), _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(x)));
+            (lanes(t), lanes(f))
+        };
+        // truncation answers i32::MIN for NaN and out-of-range input
+        if t.0 != i32::MIN && t.1 != i32::MIN {
+            return f;
+        }
+    }
+    (fast_floor(q.x), fast_floor(q.y))
+}
+
+/// One particle's entry in the grid, as the queries hand it out.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(C, align(32))]
 pub struct Slot {
     /// Centre.
     pub pos: DVec2,
@@ -84,12 +153,6 @@ pub struct Slot {
     /// Particle id.
     pub id: u32,
 }
-
-const EMPTY: Slot = Slot {
-    pos: DVec2::ZERO,
-    radius: 0.0,
-    id: NONE,
-};
 
 /// The lengths of a periodic box.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -116,6 +179,34 @@ impl Periodic {
         }
         d
     }
+
+    /// [`Periodic::image`] without branches (the separations to neighbours
+    /// across an edge fall either side of half a box at random):
+    /// `(d - size) + 0`, `(d - 0) + size` or `(d - 0) + 0`. Equal to it
+    /// except that -0 may come out as +0, so the squared length is the same
+    /// bit for bit; for overlap tests only.
+    #[inline(always)]
+    fn image_squared(&self, d: DVec2) -> f64 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of every x86-64 target.
+            unsafe {
+                let v = _mm_set_pd(d.y, d.x);
+                let size = _mm_set_pd(self.size.y, self.size.x);
+                let half = _mm_set_pd(self.half.y, self.half.x);
+                let sub = _mm_and_pd(_mm_cmpgt_pd(v, half), size);
+                let add = _mm_and_pd(_mm_cmplt_pd(v, _mm_sub_pd(_mm_setzero_pd(), half)), size);
+                let v = _mm_add_pd(_mm_sub_pd(v, sub), add);
+                let sq = _mm_mul_pd(v, v);
+                _mm_cvtsd_f64(_mm_add_sd(sq, _mm_unpackhi_pd(sq, sq)))
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            self.image(d).length_squared()
+        }
+    }
 }
 
 /// The grid. Owned by a [`crate::World`], kept in step with its particles.
@@ -127,16 +218,27 @@ pub struct CellGrid {
     periodic: Option<Periodic>,
     nx: i32,
     ny: i32,
+    /// Interior cells along x and y, `n - 2` (0 for a grid narrower than 3
+    /// cells): raw coordinates `i` are interior when `i - 1 < n - 2`, unsigned.
+    inner: (u32, u32),
     capacity: usize,
     /// `log2(capacity)`: the capacity is a power of two, so slot → cell is a
     /// shift, not a division (the hot loop does it on every accepted move).
     shift: u32,
+    /// Occupied slots of each cell: they come first in the cell.
     count: Vec<u32>,
-    slots: Vec<Slot>,
+    /// Slot centres, `capacity / 4` lines a cell.
+    lines: Vec<Line>,
+    /// Slot radii and particle ids (`NONE` when unused).
+    radius: Vec<f64>,
+    id: Vec<u32>,
+    /// The slot of each particle, `NONE` when it is not in the grid.
     home: Vec<u32>,
+    /// No radius in the grid is larger: the scan's first, shared test.
+    max_radius: f64,
 }
 
-/// The most cells a grid has (about a million: 128 MiB of slots, room for
+/// The most cells a grid has (about a million: 116 MiB of slots, room for
 /// a million dense discs). A larger area gets larger cells: slower
 /// neighbour scans, same results.
 pub const MAX_CELLS: i64 = 1 << 20;
@@ -233,11 +335,15 @@ impl CellGrid {
             periodic,
             nx,
             ny,
+            inner: ((nx - 2).max(0) as u32, (ny - 2).max(0) as u32),
             capacity,
             shift: capacity.trailing_zeros(),
             count: vec![0; cells],
-            slots: vec![EMPTY; cells * capacity],
+            lines: vec![EMPTY_LINE; cells * capacity / 4],
+            radius: vec![0.0; cells * capacity],
+            id: vec![NONE; cells * capacity],
             home: vec![NONE; n],
+            max_radius: 0.0,
         }
     }
 
@@ -278,8 +384,7 @@ impl CellGrid {
     /// Unclamped cell coordinates of `p`.
     #[inline(always)]
     pub fn raw_coords(&self, p: DVec2) -> (i32, i32) {
-        let q = (p - self.origin) * self.inv_cell;
-        (fast_floor(q.x), fast_floor(q.y))
+        floor2((p - self.origin) * self.inv_cell)
     }
 
     /// Whether raw coordinates fall inside the grid.
@@ -298,6 +403,15 @@ impl CellGrid {
         }
     }
 
+    /// The index of a cell whose 3 × 3 block lies inside the grid (no
+    /// clamping, no wrapping), given its raw coordinates; `None` on the edge
+    /// or outside.
+    #[inline(always)]
+    pub fn interior_index(&self, (ix, iy): (i32, i32)) -> Option<usize> {
+        (((ix - 1) as u32) < self.inner.0 && ((iy - 1) as u32) < self.inner.1)
+            .then(|| (iy * self.nx + ix) as usize)
+    }
+
     /// Linear index of (clamped) cell coordinates.
     #[inline(always)]
     pub fn index(&self, (ix, iy): (i32, i32)) -> usize {
@@ -307,8 +421,34 @@ impl CellGrid {
     /// Heap memory of the grid.
     pub fn heap_bytes(&self) -> usize {
         self.count.capacity() * 4
-            + self.slots.capacity() * std::mem::size_of::<Slot>()
+            + self.lines.capacity() * std::mem::size_of::<Line>()
+            + self.radius.capacity() * 8
+            + self.id.capacity() * 4
             + self.home.capacity() * 4
+    }
+
+    /// The centre of slot `slot`.
+    #[inline(always)]
+    fn centre(&self, slot: usize) -> DVec2 {
+        let line = &self.lines[slot >> 2];
+        DVec2::new(line.x[slot & 3], line.y[slot & 3])
+    }
+
+    #[inline(always)]
+    fn set_centre(&mut self, slot: usize, pos: DVec2) {
+        let line = &mut self.lines[slot >> 2];
+        line.x[slot & 3] = pos.x;
+        line.y[slot & 3] = pos.y;
+    }
+
+    /// The entry in slot `slot`.
+    #[inline(always)]
+    fn slot(&self, slot: usize) -> Slot {
+        Slot {
+            pos: self.centre(slot),
+            radius: self.radius[slot],
+            id: self.id[slot],
+        }
     }
 
     /// Whether particle `id` is in the grid.
@@ -316,10 +456,10 @@ impl CellGrid {
         self.home[id] != NONE
     }
 
-    /// The slot holding particle `id`, if it is in the grid.
-    pub fn slot_of(&self, id: usize) -> Option<&Slot> {
+    /// The entry of particle `id`, if it is in the grid.
+    pub fn slot_of(&self, id: usize) -> Option<Slot> {
         let slot = *self.home.get(id)?;
-        (slot != NONE).then(|| &self.slots[slot as usize])
+        (slot != NONE).then(|| self.slot(slot as usize))
     }
 
     /// Number of particles in the grid.
@@ -340,11 +480,13 @@ impl CellGrid {
             self.grow();
         }
         let slot = (cell << self.shift) + self.count[cell] as usize;
-        self.slots[slot] = Slot {
-            pos,
-            radius,
-            id: id as u32,
-        };
+        self.set_centre(slot, pos);
+        self.radius[slot] = radius;
+        self.id[slot] = id as u32;
+        // a NaN radius makes the shared test pass everything (not nothing)
+        if !(radius <= self.max_radius) {
+            self.max_radius = if radius.is_nan() { f64::INFINITY } else { radius };
+        }
         self.count[cell] += 1;
         self.home[id] = slot as u32;
     }
@@ -356,11 +498,15 @@ impl CellGrid {
         let cell = slot >> self.shift;
         let last = (cell << self.shift) + self.count[cell] as usize - 1;
         if slot != last {
-            let moved = self.slots[last];
-            self.slots[slot] = moved;
+            let moved = self.slot(last);
+            self.set_centre(slot, moved.pos);
+            self.radius[slot] = moved.radius;
+            self.id[slot] = moved.id;
             self.home[moved.id as usize] = slot as u32;
         }
-        self.slots[last] = EMPTY;
+        self.set_centre(last, DVec2::INFINITY);
+        self.radius[last] = 0.0;
+        self.id[last] = NONE;
         self.count[cell] -= 1;
         self.home[id] = NONE;
     }
@@ -368,12 +514,18 @@ impl CellGrid {
     /// Moves particle `id` (in the grid) to `pos`.
     #[inline(always)]
     pub fn relocate(&mut self, id: usize, pos: DVec2) {
+        self.relocate_to_cell(id, pos, self.index(self.clamp(self.raw_coords(pos))));
+    }
+
+    /// [`CellGrid::relocate`] given the index of the cell `pos` falls in.
+    #[inline(always)]
+    pub fn relocate_to_cell(&mut self, id: usize, pos: DVec2, cell: usize) {
+        debug_assert_eq!(cell, self.index(self.clamp(self.raw_coords(pos))));
         let slot = self.home[id] as usize;
-        let cell = self.index(self.clamp(self.raw_coords(pos)));
         if slot >> self.shift == cell {
-            self.slots[slot].pos = pos;
+            self.set_centre(slot, pos);
         } else {
-            let radius = self.slots[slot].radius;
+            let radius = self.radius[slot];
             self.remove(id);
             self.insert(id, pos, radius);
         }
@@ -382,21 +534,25 @@ impl CellGrid {
     /// Empties the grid.
     pub fn clear(&mut self) {
         self.count.fill(0);
-        self.slots.fill(EMPTY);
+        self.lines.fill(EMPTY_LINE);
+        self.radius.fill(0.0);
+        self.id.fill(NONE);
         self.home.fill(NONE);
+        self.max_radius = 0.0;
     }
 
     fn grow(&mut self) {
-        let entries: Vec<Slot> = self
-            .slots
-            .iter()
-            .copied()
-            .filter(|s| s.id != NONE)
+        let entries: Vec<Slot> = (0..self.id.len())
+            .filter(|&s| self.id[s] != NONE)
+            .map(|s| self.slot(s))
             .collect();
         self.capacity *= 2;
         self.shift += 1;
+        let slots = self.count.len() * self.capacity;
         self.count.fill(0);
-        self.slots = vec![EMPTY; self.count.len() * self.capacity];
+        self.lines = vec![EMPTY_LINE; slots / 4];
+        self.radius = vec![0.0; slots];
+        self.id = vec![NONE; slots];
         self.home.fill(NONE);
         for s in entries {
             self.insert(s.id as usize, s.pos, s.radius);
@@ -405,10 +561,20 @@ impl CellGrid {
 
     /// The occupied slots of one cell.
     #[inline(always)]
-    pub fn cell_slots(&self, cell: usize) -> &[Slot] {
+    fn cell_slots(&self, cell: usize) -> std::ops::Range<usize> {
         let start = cell << self.shift;
-        &self.slots[start..start + self.count[cell] as usize]
+        start..start + self.count[cell] as usize
     }
+
+    /// Whether the disc of `radius` at `pos` overlaps the occupied slot
+    /// `slot`, measuring the separation through `image`.
+    #[inline(always)]
+    fn slot_overlaps(&self, slot: usize, pos: DVec2, radius: f64, image: impl Fn(DVec2) -> DVec2) -> bool {
+        let d = image(pos - self.centre(slot));
+        let reach = radius + self.radius[slot];
+        d.length_squared() < reach * reach
+    }
+
 
     /// Whether a disc of radius `radius` at `pos` overlaps any particle in the
     /// grid other than `exclude`: `|pos - p_j| < radius + r_j`.
@@ -420,46 +586,146 @@ impl CellGrid {
     /// [`CellGrid::overlaps_any`] with the raw coordinates of `pos` already known.
     #[inline(always)]
     pub fn overlaps_any_at(&self, raw: (i32, i32), pos: DVec2, radius: f64, exclude: u32) -> bool {
-        let (ix, iy) = raw;
+        // the excluded particle's slot: ids are unique, so skipping its slot
+        // skips it, without reading ids in the scan
+        let skip = match self.home.get(exclude as usize) {
+            Some(&slot) if slot != NONE => slot as usize,
+            _ => usize::MAX,
+        };
         // Interior cells (the common case): the 3 x 3 block is inside the grid,
-        // needs no clamping, and in a periodic box no image either. (A grid
-        // narrower than 3 cells has no interior: `nx - 2` is then 0 or wraps,
-        // which the `min` turns into "never".)
-        let (inner_x, inner_y) = ((self.nx - 2).max(0) as u32, (self.ny - 2).max(0) as u32);
-        if ((ix - 1) as u32) < inner_x && ((iy - 1) as u32) < inner_y {
-            let centre = (iy * self.nx + ix) as usize;
+        // needs no clamping, and in a periodic box no image either.
+        if let Some(centre) = self.interior_index(raw) {
             let stride = self.nx as usize;
             debug_assert!(centre + stride + 1 < self.count.len());
-            // SAFETY: `ix` and `iy` are interior (checked above), so every
-            // cell of the block exists; a cell's occupied slots lie inside
-            // `slots` by construction (count <= capacity).
-            let cell_slots = |cell: usize| unsafe {
-                let count = *self.count.get_unchecked(cell) as usize;
-                let start = cell << self.shift;
-                self.slots.get_unchecked(start..start + count)
-            };
-            // the centre row first: the nearest neighbours are most likely there
-            for row in [centre, centre - stride, centre + stride] {
-                if any_overlap(cell_slots(row), pos, radius, exclude, |d| d)
-                    || any_overlap(cell_slots(row - 1), pos, radius, exclude, |d| d)
-                    || any_overlap(cell_slots(row + 1), pos, radius, exclude, |d| d)
-                {
+            let reach = radius + self.max_radius;
+            let reach2 = reach * reach;
+            let (up, down) = (centre - stride, centre + stride);
+            if self.capacity == 4 {
+                // one line a cell, and line index = cell index
+                let cell = |cell: usize| {
+                    // SAFETY: `ix` and `iy` are interior (checked above), so
+                    // every cell of the block exists.
+                    let hits = line_hits(unsafe { self.lines.get_unchecked(cell) }, pos, reach2);
+                    hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+                };
+                // the centre row first: the nearest neighbours are most likely there
+                return cell(centre)
+                    || cell(centre - 1)
+                    || cell(centre + 1)
+                    || cell(up)
+                    || cell(up - 1)
+                    || cell(up + 1)
+                    || cell(down)
+                    || cell(down - 1)
+                    || cell(down + 1);
+            }
+            let cell = |cell: usize| self.cell_overlaps(cell, pos, radius, reach2, skip, None);
+            for row in [centre, up, down] {
+                if cell(row) || cell(row - 1) || cell(row + 1) {
                     return true;
                 }
             }
             return false;
         }
-        self.overlaps_any_edge(raw, pos, radius, exclude)
+        self.overlaps_any_edge(raw, pos, radius, skip)
+    }
+
+    /// Whether one of the slots of line `line` whose bits are set in `hits`
+    /// (the shared test's candidates), other than slot `skip`, overlaps the
+    /// disc, measuring separations through `image`.
+    #[inline(always)]
+    fn line_overlaps(
+        &self,
+        line: usize,
+        mut hits: u32,
+        pos: DVec2,
+        radius: f64,
+        skip: usize,
+        image: impl Fn(DVec2) -> DVec2 + Copy,
+    ) -> bool {
+        if line == skip >> 2 {
+            // the moving disc's own slot always passes the shared test
+            hits &= !(1 << (skip & 3));
+            if hits == 0 {
+                return false;
+            }
+        }
+        self.hits_overlap(line, hits, pos, radius, image)
+    }
+
+    /// [`CellGrid::line_overlaps`] after the own slot is dropped.
+    #[inline(always)]
+    fn hits_overlap(
+        &self,
+        line: usize,
+        mut hits: u32,
+        pos: DVec2,
+        radius: f64,
+        image: impl Fn(DVec2) -> DVec2 + Copy,
+    ) -> bool {
+        while hits != 0 {
+            let slot = (line << 2) + hits.trailing_zeros() as usize;
+            hits &= hits - 1;
+            if self.slot_overlaps(slot, pos, radius, image) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Whether the disc overlaps a particle in `cell` other than slot
+    /// `skip`: by the shared test on whole lines (`reach2`), then the exact
+    /// one; or, when `per` is given, slot by slot by the minimum image.
+    #[inline(always)]
+    fn cell_overlaps(
+        &self,
+        cell: usize,
+        pos: DVec2,
+        radius: f64,
+        reach2: f64,
+        skip: usize,
+        per: Option<&Periodic>,
+    ) -> bool {
+        if let Some(per) = per {
+            // one slot at a time: a cell holds about one disc, and four
+            // images a line cost more than that
+            return self.cell_slots(cell).any(|s| {
+                let reach = radius + self.radius[s];
+                s != skip && per.image_squared(pos - self.centre(s)) < reach * reach
+            });
+        }
+        let lines = if self.capacity == 4 {
+            1
+        } else {
+            (self.count[cell] as usize).div_ceil(4)
+        };
+        let first = cell << (self.shift - 2);
+        (first..first + lines).any(|line| {
+            let hits = line_hits(&self.lines[line], pos, reach2);
+            hits != 0 && self.line_overlaps(line, hits, pos, radius, skip, |d| d)
+        })
     }
 
     /// The 3 x 3 block of a cell on the edge of the grid: clamped, or wrapped
     /// around with minimum images when periodic.
     #[inline(never)]
-    fn overlaps_any_edge(&self, raw: (i32, i32), pos: DVec2, radius: f64, exclude: u32) -> bool {
-        if let Some(per) = &self.periodic {
-            return self.overlaps_any_periodic(pos, radius, exclude, per);
-        }
+    fn overlaps_any_edge(&self, raw: (i32, i32), pos: DVec2, radius: f64, skip: usize) -> bool {
+        let reach = radius + self.max_radius;
+        let reach2 = reach * reach;
         let (cx, cy) = self.clamp(raw);
+        if let Some(per) = &self.periodic {
+            let xs = neighbours(cx, self.nx);
+            for iy in neighbours(cy, self.ny) {
+                let row = (iy * self.nx) as usize;
+                for ix in xs {
+                    let cell = row + ix as usize;
+                    if self.cell_overlaps(cell, pos, radius, reach2, skip, Some(per)) {
+                        return true;
+                    }
+                }
+            }
+            return false;
+        }
         let x0 = (cx - 1).max(0);
         let x1 = (cx + 1).min(self.nx - 1);
         let y0 = (cy - 1).max(0);
@@ -467,29 +733,7 @@ impl CellGrid {
         for iy in y0..y1 + 1 {
             let row = (iy * self.nx) as usize;
             for ix in x0..x1 + 1 {
-                if any_overlap(
-                    self.cell_slots(row + ix as usize),
-                    pos,
-                    radius,
-                    exclude,
-                    |d| d,
-                ) {
-                    return true;
-                }
-            }
-        }
-        false
-    }
-
-    #[inline(never)]
-    fn overlaps_any_periodic(&self, pos: DVec2, radius: f64, exclude: u32, per: &Periodic) -> bool {
-        let (cx, cy) = self.clamp(self.raw_coords(pos));
-        let xs = neighbours(cx, self.nx);
-        for iy in neighbours(cy, self.ny) {
-            let row = (iy * self.nx) as usize;
-            for ix in xs {
-                let slots = self.cell_slots(row + ix as usize);
-                if any_overlap(slots, pos, radius, exclude, |d| per.image(d)) {
+                if self.cell_overlaps(row + ix as usize, pos, radius, reach2, skip, None) {
                     return true;
                 }
             }
@@ -503,22 +747,23 @@ impl CellGrid {
     #[inline]
     pub fn for_each_near(&self, pos: DVec2, mut f: impl FnMut(&Slot)) {
         let (cx, cy) = self.clamp(self.raw_coords(pos));
+        let mut visit = |ix: i32, iy: i32| {
+            for s in self.cell_slots(self.index((ix, iy))) {
+                f(&self.slot(s));
+            }
+        };
         if self.periodic.is_some() {
             let xs = neighbours(cx, self.nx);
             for iy in neighbours(cy, self.ny) {
                 for ix in xs {
-                    for s in self.cell_slots(self.index((ix, iy))) {
-                        f(s);
-                    }
+                    visit(ix, iy);
                 }
             }
             return;
         }
         for iy in (cy - 1).max(0)..(cy + 2).min(self.ny) {
             for ix in (cx - 1).max(0)..(cx + 2).min(self.nx) {
-                for s in self.cell_slots(self.index((ix, iy))) {
-                    f(s);
-                }
+                visit(ix, iy);
             }
         }
     }
@@ -623,6 +868,88 @@ mod tests {
             f64::NAN,
         ] {
             assert_eq!(fast_floor(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    #[test]
+    fn floor2_matches_floor_in_both_lanes() {
+        let xs = [
+            -2.5,
+            -2.0,
+            -0.5,
+            -0.0,
+            0.3,
+            1.999,
+            2147483647.5,
+            -2147483648.0,
+            -2147483648.5,
+            1e12,
+            -1e12,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for &x in &xs {
+            for &y in &xs {
+                let want = (x.floor() as i32, y.floor() as i32);
+                assert_eq!(floor2(DVec2::new(x, y)), want, "({x}, {y})");
+            }
+        }
+    }
+
+    /// Discs of mixed radii packed densely enough that cells overflow their
+    /// first line (capacity 4, then 8, 16): every query against a brute-force
+    /// scan, with and without a periodic box, for present and absent
+    /// excluded ids.
+    #[test]
+    fn mixed_radii_and_full_cells_agree_with_a_brute_force_scan() {
+        let area = Aabb::new(DVec2::new(0.0, 0.0), DVec2::new(8.0, 8.0));
+        for periodic in [false, true] {
+            let n = 400;
+            let mut g = if periodic {
+                CellGrid::periodic(area, 1.0, n).unwrap()
+            } else {
+                CellGrid::new(area, 1.0, n)
+            };
+            let mut rng = crate::rng::stream(17, periodic as u64);
+            let mut u = || crate::rng::uniform(&mut rng);
+            let mut discs = Vec::new();
+            for i in 0..n {
+                // a crowd in one corner overflows its cells
+                let p = if i % 3 == 0 {
+                    DVec2::new(1.0 + 1.5 * u(), 1.0 + 1.5 * u())
+                } else {
+                    DVec2::new(8.0 * u(), 8.0 * u())
+                };
+                let r = 0.05 + 0.45 * u();
+                g.insert(i, p, r);
+                discs.push((p, r));
+            }
+            assert!(g.capacity > 4, "the crowd should have grown the cells");
+            // move some and remove some, so slots are reshuffled
+            for i in (0..n).step_by(7) {
+                let p = DVec2::new(8.0 * u(), 8.0 * u());
+                g.relocate(i, p);
+                discs[i].0 = p;
+            }
+            for i in (3..n).step_by(11) {
+                g.remove(i);
+                discs[i].1 = f64::NAN;
+            }
+            let image = |d: DVec2| match g.periodicity() {
+                Some(per) => per.image(d),
+                None => d,
+            };
+            for k in 0..20_000 {
+                let q = DVec2::new(-0.5 + 9.0 * u(), -0.5 + 9.0 * u());
+                let r = 0.05 + 0.45 * u();
+                let exclude = (k * 13 % (n + 20)) as u32;
+                let brute = discs.iter().enumerate().any(|(i, &(p, rj))| {
+                    let reach = r + rj;
+                    i as u32 != exclude && image(q - p).length_squared() < reach * reach
+                });
+                assert_eq!(g.overlaps_any(q, r, exclude), brute, "at {q}, r {r}, periodic {periodic}");
+            }
         }
     }
 

@@ -86,11 +86,22 @@ impl World {
         self.disc_overlaps(p, self.particles.radius[i], i as u32)
     }
 
+    /// [`World::overlaps`] given `coords = self.grid().raw_coords(p)`.
+    #[inline(always)]
+    pub fn overlaps_at(&self, i: usize, p: DVec2, coords: (i32, i32)) -> bool {
+        self.disc_overlaps_at(p, coords, self.particles.radius[i], i as u32)
+    }
+
     /// Whether a disc of radius `r` at `p` would overlap a boundary or an
     /// active particle other than `exclude`.
     #[inline(always)]
     pub fn disc_overlaps(&self, p: DVec2, r: f64, exclude: u32) -> bool {
-        let coords = self.grid.raw_coords(p);
+        self.disc_overlaps_at(p, self.grid.raw_coords(p), r, exclude)
+    }
+
+    #[inline(always)]
+    fn disc_overlaps_at(&self, p: DVec2, coords: (i32, i32), r: f64, exclude: u32) -> bool {
+        debug_assert_eq!(coords, self.grid.raw_coords(p));
         if self.scene.has_pieces() {
             let pieces = self.scene.pieces_near(coords);
             if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
@@ -116,6 +127,20 @@ impl World {
         let p = self.scene.wrap(p);
         self.particles.position[i] = p;
         self.grid.relocate(i, p);
+    }
+
+    /// [`World::move_to`] given `coords = self.grid().raw_coords(p)`: an
+    /// interior cell needs neither the periodic wrap nor a second lookup.
+    #[inline(always)]
+    pub fn move_to_at(&mut self, i: usize, p: DVec2, coords: (i32, i32)) {
+        debug_assert_eq!(coords, self.grid.raw_coords(p));
+        match self.grid.interior_index(coords) {
+            Some(cell) => {
+                self.particles.position[i] = p;
+                self.grid.relocate_to_cell(i, p, cell);
+            }
+            None => self.move_to(i, p),
+        }
     }
 
     /// Takes an active particle out of the system: it waits outside.

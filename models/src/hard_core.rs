@@ -26,6 +26,19 @@ impl AcceptanceRule for HardCore {
     ) -> bool {
         !world.overlaps(i, to)
     }
+
+    #[inline(always)]
+    fn accept_at(
+        &mut self,
+        i: usize,
+        _from: DVec2,
+        to: DVec2,
+        cell: (i32, i32),
+        world: &World,
+        _rng: &mut SimRng,
+    ) -> bool {
+        !world.overlaps_at(i, to, cell)
+    }
 }
 
 inventory::submit! {

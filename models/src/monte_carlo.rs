@@ -279,8 +279,9 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             }
             let from = world.position(i);
             let to = from + self.proposal.propose(i, world, rng);
-            if self.acceptance.accept(i, from, to, world, rng) {
-                world.move_to(i, to);
+            let cell = world.grid().raw_coords(to);
+            if self.acceptance.accept_at(i, from, to, cell, world, rng) {
+                world.move_to_at(i, to, cell);
                 world.particles_mut().record_accepted(i);
                 if self.exit.has_left(to) {
                     events.push(Event::Egress {
