@@ -76,6 +76,25 @@ fn line_hits(line: &Line, pos: DVec2, reach2: f64) -> u32 {
     }
 }
 
+/// [`line_hits`] with 256-bit AVX operations: the same operations per lane,
+/// so the same answers bit for bit.
+///
+/// # Safety
+/// The processor has AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn line_hits_avx(line: &Line, pos: DVec2, reach2: f64) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: `Line` is 64-byte aligned, so both halves are 32-byte aligned.
+    unsafe {
+        let dx = _mm256_sub_pd(_mm256_set1_pd(pos.x), _mm256_load_pd(line.x.as_ptr()));
+        let dy = _mm256_sub_pd(_mm256_set1_pd(pos.y), _mm256_load_pd(line.y.as_ptr()));
+        let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, _mm256_set1_pd(reach2))) as u32
+    }
+}
+
 /// `i` wrapped into `0..n` (no integer division: the hot path calls this a
 /// dozen times per query). Exact for `-n <= i < 2n`, else falls back.
 #[inline(always)]
@@ -132,7 +151,12 @@ fn floor2(q: DVec2) -> (i32, i32) {
             // -1 in the lanes that truncated upwards (negative, not whole)
             let up = _mm_castpd_si128(_mm_cmplt_pd(v, _mm_cvtepi32_pd(t)));
             let f = _mm_add_epi32(t, _mm_shuffle_epi32::<0b10_00_10_00>(up));
-            let lanes = |x: __m128i| (_mm_cvtsi128_si32(x), _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(x)));
+            let lanes = |x: __m128i| {
+                (
+                    _mm_cvtsi128_si32(x),
+                    _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(x)),
+                )
+            };
             (lanes(t), lanes(f))
         };
         // truncation answers i32::MIN for NaN and out-of-range input
@@ -141,6 +165,18 @@ fn floor2(q: DVec2) -> (i32, i32) {
         }
     }
     (fast_floor(q.x), fast_floor(q.y))
+}
+
+/// Whether the processor this runs on has AVX (detected once by `std`).
+fn has_avx() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// One particle's entry in the grid, as the queries hand it out.
@@ -236,6 +272,9 @@ pub struct CellGrid {
     home: Vec<u32>,
     /// No radius in the grid is larger: the scan's first, shared test.
     max_radius: f64,
+    /// Whether the processor has AVX: interior scans then take four lanes
+    /// at once (same results).
+    wide: bool,
 }
 
 /// The most cells a grid has (about a million: 116 MiB of slots, room for
@@ -344,7 +383,15 @@ impl CellGrid {
             id: vec![NONE; cells * capacity],
             home: vec![NONE; n],
             max_radius: 0.0,
+            wide: has_avx(),
         }
+    }
+
+    /// Turns the AVX scan off (or back on, where the processor has AVX), so
+    /// that tests can compare the two paths on one machine.
+    #[doc(hidden)]
+    pub fn set_wide(&mut self, on: bool) {
+        self.wide = on && has_avx();
     }
 
     /// Shortest side of a cell.
@@ -484,9 +531,12 @@ impl CellGrid {
         self.radius[slot] = radius;
         self.id[slot] = id as u32;
         // a NaN radius makes the shared test pass everything (not nothing)
-        if !(radius <= self.max_radius) {
-            self.max_radius = if radius.is_nan() { f64::INFINITY } else { radius };
-        }
+        let radius = if radius.is_nan() {
+            f64::INFINITY
+        } else {
+            radius
+        };
+        self.max_radius = self.max_radius.max(radius);
         self.count[cell] += 1;
         self.home[id] = slot as u32;
     }
@@ -569,12 +619,27 @@ impl CellGrid {
     /// Whether the disc of `radius` at `pos` overlaps the occupied slot
     /// `slot`, measuring the separation through `image`.
     #[inline(always)]
-    fn slot_overlaps(&self, slot: usize, pos: DVec2, radius: f64, image: impl Fn(DVec2) -> DVec2) -> bool {
-        let d = image(pos - self.centre(slot));
-        let reach = radius + self.radius[slot];
+    fn slot_overlaps(
+        &self,
+        slot: usize,
+        pos: DVec2,
+        radius: f64,
+        image: impl Fn(DVec2) -> DVec2,
+    ) -> bool {
+        debug_assert!(slot < self.radius.len());
+        // SAFETY: every caller passes a slot of an existing cell (of a line
+        // the scan just read, or from `cell_slots`), and `lines` holds four
+        // slots a line.
+        let (line, r) = unsafe {
+            (
+                self.lines.get_unchecked(slot >> 2),
+                *self.radius.get_unchecked(slot),
+            )
+        };
+        let d = image(pos - DVec2::new(line.x[slot & 3], line.y[slot & 3]));
+        let reach = radius + r;
         d.length_squared() < reach * reach
     }
-
 
     /// Whether a disc of radius `radius` at `pos` overlaps any particle in the
     /// grid other than `exclude`: `|pos - p_j| < radius + r_j`.
@@ -601,23 +666,20 @@ impl CellGrid {
             let reach2 = reach * reach;
             let (up, down) = (centre - stride, centre + stride);
             if self.capacity == 4 {
-                // one line a cell, and line index = cell index
-                let cell = |cell: usize| {
-                    // SAFETY: `ix` and `iy` are interior (checked above), so
-                    // every cell of the block exists.
-                    let hits = line_hits(unsafe { self.lines.get_unchecked(cell) }, pos, reach2);
-                    hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+                #[cfg(target_arch = "x86_64")]
+                if self.wide {
+                    // SAFETY: `wide` is set only where the processor has AVX;
+                    // the block is interior (checked above).
+                    return unsafe {
+                        self.block_overlaps_avx(centre, stride, pos, radius, reach2, skip)
+                    };
+                }
+                // SAFETY: the block is interior (checked above).
+                return unsafe {
+                    self.block_overlaps(centre, stride, pos, radius, reach2, skip, |l, p, r2| {
+                        line_hits(l, p, r2)
+                    })
                 };
-                // the centre row first: the nearest neighbours are most likely there
-                return cell(centre)
-                    || cell(centre - 1)
-                    || cell(centre + 1)
-                    || cell(up)
-                    || cell(up - 1)
-                    || cell(up + 1)
-                    || cell(down)
-                    || cell(down - 1)
-                    || cell(down + 1);
             }
             let cell = |cell: usize| self.cell_overlaps(cell, pos, radius, reach2, skip, None);
             for row in [centre, up, down] {
@@ -628,6 +690,95 @@ impl CellGrid {
             return false;
         }
         self.overlaps_any_edge(raw, pos, radius, skip)
+    }
+
+    /// The 3 × 3 block around the interior cell `centre` of a grid of
+    /// capacity 4 (one line a cell, line index = cell index), the centre row
+    /// first: the nearest neighbours are most likely there.
+    ///
+    /// # Safety
+    /// `centre` is interior ([`CellGrid::interior_index`]), so every cell of
+    /// the block exists; the capacity is 4.
+    #[inline(always)]
+    unsafe fn block_overlaps(
+        &self,
+        centre: usize,
+        stride: usize,
+        pos: DVec2,
+        radius: f64,
+        reach2: f64,
+        skip: usize,
+        line_hits: impl Fn(&Line, DVec2, f64) -> u32,
+    ) -> bool {
+        debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
+        let cell = |cell: usize| {
+            // SAFETY: the caller guarantees the block exists.
+            let hits = line_hits(unsafe { self.lines.get_unchecked(cell) }, pos, reach2);
+            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+        };
+        let (up, down) = (centre - stride, centre + stride);
+        cell(centre)
+            || cell(centre - 1)
+            || cell(centre + 1)
+            || cell(up)
+            || cell(up - 1)
+            || cell(up + 1)
+            || cell(down)
+            || cell(down - 1)
+            || cell(down + 1)
+    }
+
+    /// [`CellGrid::block_overlaps`] compiled for AVX: four lanes a line in
+    /// one instruction each. (Written out without closures: a closure is a
+    /// function of its own, without AVX, into which nothing AVX inlines.)
+    ///
+    /// # Safety
+    /// As [`CellGrid::block_overlaps`], and the processor has AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn block_overlaps_avx(
+        &self,
+        centre: usize,
+        stride: usize,
+        pos: DVec2,
+        radius: f64,
+        reach2: f64,
+        skip: usize,
+    ) -> bool {
+        debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
+        let (up, down) = (centre - stride, centre + stride);
+        // SAFETY: passed on from the caller; AVX is enabled here.
+        unsafe {
+            self.cell_overlaps_avx(centre, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(centre - 1, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(centre + 1, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(up, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(up - 1, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(up + 1, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(down, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(down - 1, pos, radius, reach2, skip)
+                || self.cell_overlaps_avx(down + 1, pos, radius, reach2, skip)
+        }
+    }
+
+    /// One cell of [`CellGrid::block_overlaps_avx`].
+    ///
+    /// # Safety
+    /// `cell` exists, the capacity is 4, and the processor has AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline]
+    unsafe fn cell_overlaps_avx(
+        &self,
+        cell: usize,
+        pos: DVec2,
+        radius: f64,
+        reach2: f64,
+        skip: usize,
+    ) -> bool {
+        // SAFETY: passed on from the caller.
+        let hits = unsafe { line_hits_avx(self.lines.get_unchecked(cell), pos, reach2) };
+        hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
     }
 
     /// Whether one of the slots of line `line` whose bits are set in `hits`
@@ -897,26 +1048,32 @@ mod tests {
         }
     }
 
-    /// Discs of mixed radii packed densely enough that cells overflow their
-    /// first line (capacity 4, then 8, 16): every query against a brute-force
-    /// scan, with and without a periodic box, for present and absent
-    /// excluded ids.
+    /// Discs of mixed radii, sparse (one line a cell) and crowded (cells
+    /// grown to 8, 16 slots): every query against a brute-force scan, with
+    /// and without a periodic box, with and without the AVX scan, for
+    /// present and absent excluded ids.
     #[test]
     fn mixed_radii_and_full_cells_agree_with_a_brute_force_scan() {
         let area = Aabb::new(DVec2::new(0.0, 0.0), DVec2::new(8.0, 8.0));
-        for periodic in [false, true] {
-            let n = 400;
+        let cases = [false, true].into_iter().flat_map(|periodic| {
+            [false, true]
+                .into_iter()
+                .flat_map(move |wide| [(periodic, wide, false), (periodic, wide, true)])
+        });
+        for (periodic, wide, crowd) in cases {
+            let n = if crowd { 400 } else { 60 };
             let mut g = if periodic {
                 CellGrid::periodic(area, 1.0, n).unwrap()
             } else {
                 CellGrid::new(area, 1.0, n)
             };
-            let mut rng = crate::rng::stream(17, periodic as u64);
+            g.set_wide(wide);
+            let mut rng = crate::rng::stream(17, periodic as u64 + 2 * crowd as u64);
             let mut u = || crate::rng::uniform(&mut rng);
             let mut discs = Vec::new();
             for i in 0..n {
                 // a crowd in one corner overflows its cells
-                let p = if i % 3 == 0 {
+                let p = if crowd && i % 3 == 0 {
                     DVec2::new(1.0 + 1.5 * u(), 1.0 + 1.5 * u())
                 } else {
                     DVec2::new(8.0 * u(), 8.0 * u())
@@ -925,7 +1082,9 @@ mod tests {
                 g.insert(i, p, r);
                 discs.push((p, r));
             }
-            assert!(g.capacity > 4, "the crowd should have grown the cells");
+            // the crowd grows the cells past one line; without it they keep
+            // one line each, the case the AVX and SSE2 block scans handle
+            assert_eq!(g.capacity > 4, crowd);
             // move some and remove some, so slots are reshuffled
             for i in (0..n).step_by(7) {
                 let p = DVec2::new(8.0 * u(), 8.0 * u());
@@ -948,7 +1107,11 @@ mod tests {
                     let reach = r + rj;
                     i as u32 != exclude && image(q - p).length_squared() < reach * reach
                 });
-                assert_eq!(g.overlaps_any(q, r, exclude), brute, "at {q}, r {r}, periodic {periodic}");
+                assert_eq!(
+                    g.overlaps_any(q, r, exclude),
+                    brute,
+                    "at {q}, r {r}, periodic {periodic}"
+                );
             }
         }
     }

@@ -1,6 +1,7 @@
 //! One Monte Carlo position-update cycle of the paper system: N = 2048,
 //! round obstacle at H = 13.5, alpha = 0.333 (after a warm-up, so the
-//! hopper bottom is jammed as in production).
+//! hopper bottom is jammed as in production); and one of the periodic hard
+//! discs at area fraction 0.70 (uniform-disc moves, the hoomd-rs comparison).
 //!
 //! `cargo bench -p discflow-scenarios --bench mc_cycle`
 
@@ -9,16 +10,18 @@ use discflow_core::rng::run_seed;
 use discflow_scenarios::{load_embedded, replica};
 
 fn mc_cycle(c: &mut Criterion) {
-    let loaded = load_embedded("bench-tetris-hopper", &[]).expect("embedded scenario loads");
-    let mut engine =
-        replica::engine(&loaded, run_seed(loaded.scenario.seed, 0, 0)).expect("engine builds");
-    engine.advance(loaded.plan.warmup).expect("warm-up runs");
-    let n = engine.world.len() as u64;
     let mut group = c.benchmark_group("monte_carlo");
-    group.throughput(Throughput::Elements(n));
-    group.bench_function("paper_hopper_cycle_n2048", |b| {
-        b.iter(|| engine.advance(1).expect("cycle runs"))
-    });
+    for (scenario, name) in [
+        ("bench-tetris-hopper", "paper_hopper_cycle_n2048"),
+        ("bench-hard-disc-070", "hard_discs_070_cycle_n2048"),
+    ] {
+        let loaded = load_embedded(scenario, &[]).expect("embedded scenario loads");
+        let mut engine =
+            replica::engine(&loaded, run_seed(loaded.scenario.seed, 0, 0)).expect("engine builds");
+        engine.advance(loaded.plan.warmup).expect("warm-up runs");
+        group.throughput(Throughput::Elements(engine.world.len() as u64));
+        group.bench_function(name, |b| b.iter(|| engine.advance(1).expect("cycle runs")));
+    }
     group.finish();
 }
 
