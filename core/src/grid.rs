@@ -95,6 +95,27 @@ unsafe fn line_hits_avx(line: &Line, pos: DVec2, reach2: f64) -> u32 {
     }
 }
 
+/// `$test` for each cell of the 3 × 3 block around `$centre` (rows
+/// `$stride` apart) until one is true: the centre row first, where the
+/// nearest neighbours most likely are. The test is pasted in, once per cell.
+macro_rules! block_order {
+    ($centre:expr, $stride:expr, |$cell:ident| $test:expr) => {{
+        let (centre, stride): (usize, usize) = ($centre, $stride);
+        let (up, down) = (centre - stride, centre + stride);
+        #[rustfmt::skip]
+        let hit = ({ let $cell = centre; $test })
+            || ({ let $cell = centre - 1; $test })
+            || ({ let $cell = centre + 1; $test })
+            || ({ let $cell = up; $test })
+            || ({ let $cell = up - 1; $test })
+            || ({ let $cell = up + 1; $test })
+            || ({ let $cell = down; $test })
+            || ({ let $cell = down - 1; $test })
+                || ({ let $cell = down + 1; $test });
+        hit
+    }};
+}
+
 /// `i` wrapped into `0..n` (no integer division: the hot path calls this a
 /// dozen times per query). Exact for `-n <= i < 2n`, else falls back.
 #[inline(always)]
@@ -711,26 +732,17 @@ impl CellGrid {
         line_hits: impl Fn(&Line, DVec2, f64) -> u32,
     ) -> bool {
         debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
-        let cell = |cell: usize| {
+        block_order!(centre, stride, |cell| {
             // SAFETY: the caller guarantees the block exists.
             let hits = line_hits(unsafe { self.lines.get_unchecked(cell) }, pos, reach2);
             hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
-        };
-        let (up, down) = (centre - stride, centre + stride);
-        cell(centre)
-            || cell(centre - 1)
-            || cell(centre + 1)
-            || cell(up)
-            || cell(up - 1)
-            || cell(up + 1)
-            || cell(down)
-            || cell(down - 1)
-            || cell(down + 1)
+        })
     }
 
     /// [`CellGrid::block_overlaps`] compiled for AVX: four lanes a line in
-    /// one instruction each. (Written out without closures: a closure is a
-    /// function of its own, without AVX, into which nothing AVX inlines.)
+    /// one instruction each. (The cell test is pasted in by `block_order!`,
+    /// not passed as a closure: a closure is a function of its own, without
+    /// AVX, into which nothing AVX inlines.)
     ///
     /// # Safety
     /// As [`CellGrid::block_overlaps`], and the processor has AVX.
@@ -746,39 +758,11 @@ impl CellGrid {
         skip: usize,
     ) -> bool {
         debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
-        let (up, down) = (centre - stride, centre + stride);
-        // SAFETY: passed on from the caller; AVX is enabled here.
-        unsafe {
-            self.cell_overlaps_avx(centre, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(centre - 1, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(centre + 1, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(up, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(up - 1, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(up + 1, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(down, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(down - 1, pos, radius, reach2, skip)
-                || self.cell_overlaps_avx(down + 1, pos, radius, reach2, skip)
-        }
-    }
-
-    /// One cell of [`CellGrid::block_overlaps_avx`].
-    ///
-    /// # Safety
-    /// `cell` exists, the capacity is 4, and the processor has AVX.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    #[inline]
-    unsafe fn cell_overlaps_avx(
-        &self,
-        cell: usize,
-        pos: DVec2,
-        radius: f64,
-        reach2: f64,
-        skip: usize,
-    ) -> bool {
-        // SAFETY: passed on from the caller.
-        let hits = unsafe { line_hits_avx(self.lines.get_unchecked(cell), pos, reach2) };
-        hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+        block_order!(centre, stride, |cell| {
+            // SAFETY: the caller guarantees the block exists and AVX.
+            let hits = unsafe { line_hits_avx(self.lines.get_unchecked(cell), pos, reach2) };
+            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+        })
     }
 
     /// Whether one of the slots of line `line` whose bits are set in `hits`
