@@ -67,13 +67,21 @@ fn line_hits(line: &Line, pos: DVec2, reach2: f64) -> u32 {
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let mut hits = 0;
-        for k in 0..4 {
-            let d = pos - DVec2::new(line.x[k], line.y[k]);
-            hits |= ((d.length_squared() < reach2) as u32) << k;
-        }
-        hits
+        line_hits_scalar(line, pos, reach2)
     }
+}
+
+/// [`line_hits`] one slot at a time: the portable version, and the
+/// reference the SIMD ones are tested against.
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline(always)]
+fn line_hits_scalar(line: &Line, pos: DVec2, reach2: f64) -> u32 {
+    let mut hits = 0;
+    for k in 0..4 {
+        let d = pos - DVec2::new(line.x[k], line.y[k]);
+        hits |= ((d.length_squared() < reach2) as u32) << k;
+    }
+    hits
 }
 
 /// [`line_hits`] with 256-bit AVX operations: the same operations per lane,
@@ -111,7 +119,7 @@ macro_rules! block_order {
             || ({ let $cell = up + 1; $test })
             || ({ let $cell = down; $test })
             || ({ let $cell = down - 1; $test })
-                || ({ let $cell = down + 1; $test });
+                    || ({ let $cell = down + 1; $test });
         hit
     }};
 }
@@ -1003,6 +1011,43 @@ mod tests {
             f64::NAN,
         ] {
             assert_eq!(fast_floor(x), x.floor() as i32, "{x}");
+        }
+    }
+
+    /// The SSE2 and AVX line tests against the scalar one, on centres close
+    /// to the threshold (where a different rounding would show), unused
+    /// slots, NaN and huge values.
+    #[test]
+    fn simd_line_tests_equal_the_scalar_one() {
+        let mut rng = crate::rng::stream(23, 0);
+        let mut u = || crate::rng::uniform(&mut rng);
+        let specials = [f64::INFINITY, f64::NAN, 1e300, -1e300, 0.0];
+        for k in 0..200_000 {
+            let pos = DVec2::new(10.0 * u() - 5.0, 10.0 * u() - 5.0);
+            let reach = 0.1 + u();
+            let mut line = EMPTY_LINE;
+            for lane in 0..4 {
+                // mostly at a distance within a few ulps of `reach`
+                let angle = std::f64::consts::TAU * u();
+                let r = reach * (1.0 + (u() - 0.5) * 1e-15);
+                line.x[lane] = pos.x + r * angle.cos();
+                line.y[lane] = pos.y + r * angle.sin();
+                if k % 7 == lane {
+                    line.x[lane] = specials[k % specials.len()];
+                }
+            }
+            let want = line_hits_scalar(&line, pos, reach * reach);
+            assert_eq!(
+                line_hits(&line, pos, reach * reach),
+                want,
+                "{line:?} at {pos}"
+            );
+            #[cfg(target_arch = "x86_64")]
+            if has_avx() {
+                // SAFETY: AVX was detected.
+                let avx = unsafe { line_hits_avx(&line, pos, reach * reach) };
+                assert_eq!(avx, want, "{line:?} at {pos}");
+            }
         }
     }
 
