@@ -418,8 +418,8 @@ impl CellGrid {
 
     /// Turns the AVX scan off (or back on, where the processor has AVX), so
     /// that tests can compare the two paths on one machine.
-    #[doc(hidden)]
-    pub fn set_wide(&mut self, on: bool) {
+    #[cfg(test)]
+    fn set_wide(&mut self, on: bool) {
         self.wide = on && has_avx();
     }
 
