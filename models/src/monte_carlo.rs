@@ -272,9 +272,13 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
 
         rng::shuffle(rng, &mut self.order);
         let cycle = self.cycle;
+        // A particle is skipped only while it waits outside or in the cycle
+        // it came back in; with nobody waiting and no reinjection (a closed
+        // or periodic box) there is nothing to look up.
+        let may_skip = self.reinjection.is_some() || !self.waiting.is_empty();
         for k in 0..self.order.len() {
             let i = self.order[k] as usize;
-            if self.skip[i] >= cycle {
+            if may_skip && self.skip[i] >= cycle {
                 continue;
             }
             let from = world.position(i);
