@@ -151,17 +151,6 @@ fn neighbours(c: i32, n: i32) -> [i32; 3] {
 /// SSE4.1 `roundsd`) makes for `floor`; saturates like `as`.
 #[inline(always)]
 fn fast_floor(x: f64) -> i32 {
-    // SSE2 truncation answers `i32::MIN` for NaN and out-of-range input,
-    // where `as` saturates; only that (cold) case takes the saturating path.
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_mm_cvttsd_si32, _mm_set_sd};
-        // SAFETY: SSE2 is part of every x86-64 target.
-        let t = unsafe { _mm_cvttsd_si32(_mm_set_sd(x)) };
-        if t != i32::MIN {
-            return t - (x < t as f64) as i32;
-        }
-    }
     let t = x as i32;
     t.saturating_sub((x < t as f64) as i32)
 }
@@ -646,14 +635,15 @@ impl CellGrid {
     }
 
     /// Whether the disc of `radius` at `pos` overlaps the occupied slot
-    /// `slot`, measuring the separation through `image`.
+    /// `slot`, `length2` giving the squared length of the separation (the
+    /// minimum image's in a periodic edge cell).
     #[inline(always)]
     fn slot_overlaps(
         &self,
         slot: usize,
         pos: DVec2,
         radius: f64,
-        image: impl Fn(DVec2) -> DVec2,
+        length2: impl Fn(DVec2) -> f64,
     ) -> bool {
         debug_assert!(slot < self.radius.len());
         // SAFETY: every caller passes a slot of an existing cell (of a line
@@ -665,9 +655,8 @@ impl CellGrid {
                 *self.radius.get_unchecked(slot),
             )
         };
-        let d = image(pos - DVec2::new(line.x[slot & 3], line.y[slot & 3]));
         let reach = radius + r;
-        d.length_squared() < reach * reach
+        length2(pos - DVec2::new(line.x[slot & 3], line.y[slot & 3])) < reach * reach
     }
 
     /// Whether a disc of radius `radius` at `pos` overlaps any particle in the
@@ -693,67 +682,30 @@ impl CellGrid {
             debug_assert!(centre + stride + 1 < self.count.len());
             let reach = radius + self.max_radius;
             let reach2 = reach * reach;
-            let (up, down) = (centre - stride, centre + stride);
-            if self.capacity == 4 {
-                #[cfg(target_arch = "x86_64")]
-                if self.wide {
-                    // SAFETY: `wide` is set only where the processor has AVX;
-                    // the block is interior (checked above).
-                    return unsafe {
-                        self.block_overlaps_avx(centre, stride, pos, radius, reach2, skip)
-                    };
-                }
-                // SAFETY: the block is interior (checked above).
+            #[cfg(target_arch = "x86_64")]
+            if self.wide && self.capacity == 4 {
+                // SAFETY: `wide` is set only where the processor has AVX;
+                // the block is interior (checked above).
                 return unsafe {
-                    self.block_overlaps(centre, stride, pos, radius, reach2, skip, |l, p, r2| {
-                        line_hits(l, p, r2)
-                    })
+                    self.block_overlaps_avx(centre, stride, pos, radius, reach2, skip)
                 };
             }
-            let cell = |cell: usize| self.cell_overlaps(cell, pos, radius, reach2, skip, None);
-            for row in [centre, up, down] {
-                if cell(row) || cell(row - 1) || cell(row + 1) {
-                    return true;
-                }
-            }
-            return false;
+            return block_order!(centre, stride, |cell| {
+                self.cell_overlaps(cell, pos, radius, reach2, skip, None)
+            });
         }
         self.overlaps_any_edge(raw, pos, radius, skip)
     }
 
     /// The 3 × 3 block around the interior cell `centre` of a grid of
-    /// capacity 4 (one line a cell, line index = cell index), the centre row
-    /// first: the nearest neighbours are most likely there.
+    /// capacity 4 (one line a cell, line index = cell index), compiled for
+    /// AVX: four lanes a line in one instruction each. (The cell test is
+    /// pasted in by `block_order!`, not passed as a closure: a closure is a
+    /// function of its own, without AVX, into which nothing AVX inlines.)
     ///
     /// # Safety
     /// `centre` is interior ([`CellGrid::interior_index`]), so every cell of
-    /// the block exists; the capacity is 4.
-    #[inline(always)]
-    unsafe fn block_overlaps(
-        &self,
-        centre: usize,
-        stride: usize,
-        pos: DVec2,
-        radius: f64,
-        reach2: f64,
-        skip: usize,
-        line_hits: impl Fn(&Line, DVec2, f64) -> u32,
-    ) -> bool {
-        debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
-        block_order!(centre, stride, |cell| {
-            // SAFETY: the caller guarantees the block exists.
-            let hits = line_hits(unsafe { self.lines.get_unchecked(cell) }, pos, reach2);
-            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
-        })
-    }
-
-    /// [`CellGrid::block_overlaps`] compiled for AVX: four lanes a line in
-    /// one instruction each. (The cell test is pasted in by `block_order!`,
-    /// not passed as a closure: a closure is a function of its own, without
-    /// AVX, into which nothing AVX inlines.)
-    ///
-    /// # Safety
-    /// As [`CellGrid::block_overlaps`], and the processor has AVX.
+    /// the block exists; the capacity is 4; the processor has AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     unsafe fn block_overlaps_avx(
@@ -769,13 +721,13 @@ impl CellGrid {
         block_order!(centre, stride, |cell| {
             // SAFETY: the caller guarantees the block exists and AVX.
             let hits = unsafe { line_hits_avx(self.lines.get_unchecked(cell), pos, reach2) };
-            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip, |d| d)
+            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip)
         })
     }
 
     /// Whether one of the slots of line `line` whose bits are set in `hits`
     /// (the shared test's candidates), other than slot `skip`, overlaps the
-    /// disc, measuring separations through `image`.
+    /// disc.
     #[inline(always)]
     fn line_overlaps(
         &self,
@@ -784,32 +736,15 @@ impl CellGrid {
         pos: DVec2,
         radius: f64,
         skip: usize,
-        image: impl Fn(DVec2) -> DVec2 + Copy,
     ) -> bool {
         if line == skip >> 2 {
             // the moving disc's own slot always passes the shared test
             hits &= !(1 << (skip & 3));
-            if hits == 0 {
-                return false;
-            }
         }
-        self.hits_overlap(line, hits, pos, radius, image)
-    }
-
-    /// [`CellGrid::line_overlaps`] after the own slot is dropped.
-    #[inline(always)]
-    fn hits_overlap(
-        &self,
-        line: usize,
-        mut hits: u32,
-        pos: DVec2,
-        radius: f64,
-        image: impl Fn(DVec2) -> DVec2 + Copy,
-    ) -> bool {
         while hits != 0 {
             let slot = (line << 2) + hits.trailing_zeros() as usize;
             hits &= hits - 1;
-            if self.slot_overlaps(slot, pos, radius, image) {
+            if self.slot_overlaps(slot, pos, radius, DVec2::length_squared) {
                 return true;
             }
         }
@@ -833,8 +768,7 @@ impl CellGrid {
             // one slot at a time: a cell holds about one disc, and four
             // images a line cost more than that
             return self.cell_slots(cell).any(|s| {
-                let reach = radius + self.radius[s];
-                s != skip && per.image_squared(pos - self.centre(s)) < reach * reach
+                s != skip && self.slot_overlaps(s, pos, radius, |d| per.image_squared(d))
             });
         }
         let lines = if self.capacity == 4 {
@@ -845,7 +779,7 @@ impl CellGrid {
         let first = cell << (self.shift - 2);
         (first..first + lines).any(|line| {
             let hits = line_hits(&self.lines[line], pos, reach2);
-            hits != 0 && self.line_overlaps(line, hits, pos, radius, skip, |d| d)
+            hits != 0 && self.line_overlaps(line, hits, pos, radius, skip)
         })
     }
 

@@ -83,7 +83,7 @@ impl World {
     /// active particle (SPEC §1 overlap rule).
     #[inline(always)]
     pub fn overlaps(&self, i: usize, p: DVec2) -> bool {
-        self.disc_overlaps(p, self.particles.radius[i], i as u32)
+        self.overlaps_at(i, p, self.grid.raw_coords(p))
     }
 
     /// [`World::overlaps`] given `coords = self.grid().raw_coords(p)`.
