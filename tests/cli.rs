@@ -107,7 +107,7 @@ fn set_overrides_fields_and_is_recorded_in_params() {
     assert_eq!(point["params"]["boundaries.1.height"], 7.5);
     assert_eq!(point["params"]["run.replicas"], 3);
     assert_eq!(point["runs"], 3);
-    assert_eq!(point["replicas"][0]["cycles"], 500);
+    assert_eq!(point["replicas"][0]["steps"], 500);
     let resolved = std::fs::read_to_string(dir.path().join("o/scenario.toml")).unwrap();
     assert!(resolved.contains("alpha = 0.439"), "{resolved}");
     assert!(resolved.contains("height = 7.5"), "{resolved}");

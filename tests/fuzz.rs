@@ -148,7 +148,7 @@ const PATHS: &[&str] = &[
     "run.warmup",
     "run.measure",
     "run.replicas",
-    "run.clog_cycles",
+    "run.clog_time",
     "run.checkpoint",
     "run.stop_when_clogged",
     "observers.0",

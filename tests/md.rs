@@ -7,8 +7,9 @@ use std::sync::Arc;
 
 use discflow::boundaries::Lid;
 use discflow::core::engine::Engine;
-use discflow::core::exit::ExitRule;
-use discflow::core::{Boundary, DVec2, Event, Model, ParticleState, Particles, Scene, World, rng};
+use discflow::core::{
+    Boundary, DVec2, Event, Model, ParticleState, Particles, Recycler, Scene, World, registry, rng,
+};
 use discflow::models::molecular_dynamics::{brute_force_accelerations, list_accelerations};
 use discflow::models::{LinearSpringDashpot, MolecularDynamics};
 use discflow::scenarios::{self, replica};
@@ -45,7 +46,7 @@ fn free_world(discs: &[(DVec2, DVec2, f64)], floor: f64) -> World {
 }
 
 fn engine(world: World, m: &MolecularDynamics) -> Engine {
-    let dynamics = m.build(&world, ExitRule::Never, None).unwrap();
+    let dynamics = m.build(&world, Recycler::closed()).unwrap();
     Engine::new(world, dynamics, rng::stream(1, 1), Vec::new())
 }
 
@@ -164,11 +165,7 @@ fn md_hopper_long_run_conserves_n_and_its_forces_match_a_brute_force_loop() {
     }
 
     // the Verlet list and the cell lists give the forces of a brute-force loop
-    let md = (*loaded.scenario.model)
-        .as_any()
-        .downcast_ref::<MolecularDynamics>()
-        .unwrap()
-        .clone();
+    let md: MolecularDynamics = registry::rebuild(&*loaded.scenario.model).unwrap();
     let mut world = e.world.clone();
     let fast = list_accelerations(&mut world, &md);
     let brute = brute_force_accelerations(&world, md.contact.as_ref(), md.gravity);

@@ -273,7 +273,6 @@ fn cell_lists_agree_with_brute_force_boundaries() {
     ] {
         let loaded = load(text, &[]);
         let scene = &loaded.scene;
-        let grid = scene.new_grid(0);
         let area = scene.area();
         let mut rng = rng::stream(8, 8);
         for _ in 0..200_000 {
@@ -281,7 +280,7 @@ fn cell_lists_agree_with_brute_force_boundaries() {
                 rng::uniform_in(&mut rng, area.min.x - 3.0, area.max.x + 3.0),
                 rng::uniform_in(&mut rng, area.min.y - 3.0, area.max.y + 3.0),
             );
-            let fast = scene.pieces_overlap(scene.pieces_near(grid.raw_coords(q)), q, 0.5);
+            let fast = scene.pieces_overlap(scene.pieces_near(q), q, 0.5);
             let brute = scene.overlapping_boundary(q, 0.5).is_some();
             assert_eq!(fast, brute, "{}: at {q}", loaded.scenario.name);
         }

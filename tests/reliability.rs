@@ -10,7 +10,7 @@ use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use discflow::core::invariants::{self, Expectations};
-use discflow::core::{AcceptanceRule, DVec2, ParticleState, SimRng, World};
+use discflow::core::{AcceptanceRule, DVec2, ParticleState, RunControl, SimRng, Trial, World};
 use discflow::scenarios::{load_file, replica};
 use serde::{Deserialize, Serialize};
 
@@ -21,7 +21,7 @@ struct AcceptAll {}
 
 #[typetag::serde]
 impl AcceptanceRule for AcceptAll {
-    fn accept(&mut self, _i: usize, _f: DVec2, _t: DVec2, _w: &World, _r: &mut SimRng) -> bool {
+    fn accept(&mut self, _trial: &Trial, _w: &World, _r: &mut SimRng) -> bool {
         true
     }
 }
@@ -366,14 +366,14 @@ fn a_changed_scenario_is_refused_on_an_existing_folder_unless_fresh() {
     );
     // the folder is untouched by the refused run
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(summary.contains("\"cycles\": 3000"), "{summary}");
+    assert!(summary.contains("\"steps\": 3000"), "{summary}");
 
     let mut fresh = changed.clone();
     fresh.push("--fresh".into());
     let o = run(&fresh);
     assert!(o.status.success(), "{}", stderr(&o));
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    assert!(summary.contains("\"cycles\": 2000"), "{summary}");
+    assert!(summary.contains("\"steps\": 2000"), "{summary}");
 
     // the same command again: nothing to run, same bytes
     let before = std::fs::read(out.join("summary.json")).unwrap();
@@ -565,7 +565,10 @@ fn a_broken_invariant_stops_the_run_with_the_step_and_the_particle() {
         0,
         1,
         replica::ReplicaControl {
-            check_every: Some(1),
+            run: RunControl {
+                check_every: Some(1),
+                ..RunControl::default()
+            },
             ..Default::default()
         },
     )

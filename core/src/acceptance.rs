@@ -2,41 +2,49 @@
 
 use std::fmt::Debug;
 
-use glam::DVec2;
-
-use crate::any::AsAny;
 use crate::error::{FieldError, Result};
 use crate::rng::SimRng;
+use crate::trial::Trial;
 use crate::world::World;
 
-/// Accepts or rejects a trial position (Monte Carlo).
+/// Accepts or rejects a trial move (Monte Carlo).
 ///
-/// Contract: called right after [`crate::MoveProposal::propose`] with the
-/// particle still at `from`; returns whether it moves to `to`. The world is
-/// not changed by the rule; the dynamics applies the move.
+/// Contract: [`AcceptanceRule::accept`] is called right after
+/// [`crate::MoveProposal::propose`], with the particle still at
+/// [`Trial::from`]; it returns whether the particle moves to [`Trial::to`].
+/// It reads the world (for example [`World::trial_overlaps`]) and draws
+/// any randomness from `rng`; it never changes the world — the dynamics
+/// applies an accepted move. It is called once per trial, about 10^7 times
+/// a second: keep it lean.
+///
+/// A rule written in another crate runs at the speed of the built-in ones
+/// once its (proposal, rule) pair is registered with
+/// `discflow_models::monte_carlo_kernel!`.
+///
+/// ```
+/// use discflow_core::{AcceptanceRule, SimRng, Trial, World, rng};
+/// use serde::{Deserialize, Serialize};
+///
+/// /// Hard discs, but a move that goes up is accepted only with probability `p_up`.
+/// #[derive(Debug, Clone, Serialize, Deserialize)]
+/// #[serde(deny_unknown_fields)]
+/// struct Reluctant { p_up: f64 }
+///
+/// #[typetag::serde]
+/// impl AcceptanceRule for Reluctant {
+///     fn accept(&mut self, trial: &Trial, world: &World, rng: &mut SimRng) -> bool {
+///         (trial.displacement().y <= 0.0 || rng::uniform(rng) < self.p_up)
+///             && !world.trial_overlaps(trial)
+///     }
+/// }
+///
+/// let rule: Box<dyn AcceptanceRule> = toml::from_str("type = \"Reluctant\"\np_up = 0.5").unwrap();
+/// assert!(rule.hard_core());
+/// ```
 #[typetag::serde(tag = "type")]
-pub trait AcceptanceRule: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
-    /// Whether particle `i` moves from `from` to `to`.
-    fn accept(&mut self, i: usize, from: DVec2, to: DVec2, world: &World, rng: &mut SimRng)
-    -> bool;
-
-    /// [`AcceptanceRule::accept`] given also `cell`, the raw grid
-    /// coordinates of `to` ([`crate::grid::CellGrid::raw_coords`]), which the
-    /// Monte Carlo loop has computed anyway and reuses to move the particle.
-    /// The default ignores them; a rule that queries the grid at `to` may
-    /// pass them on ([`World::overlaps_at`]) instead of computing them again.
-    #[inline(always)]
-    fn accept_at(
-        &mut self,
-        i: usize,
-        from: DVec2,
-        to: DVec2,
-        _cell: (i32, i32),
-        world: &World,
-        rng: &mut SimRng,
-    ) -> bool {
-        self.accept(i, from, to, world, rng)
-    }
+pub trait AcceptanceRule: Debug + Send + Sync + dyn_clone::DynClone {
+    /// Whether the trial's particle moves.
+    fn accept(&mut self, trial: &Trial, world: &World, rng: &mut SimRng) -> bool;
 
     /// Checks the fields; the error names the field.
     fn validate(&self) -> Result<(), FieldError> {

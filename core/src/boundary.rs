@@ -4,7 +4,6 @@ use std::fmt::Debug;
 
 use glam::DVec2;
 
-use crate::any::AsAny;
 use crate::error::FieldError;
 use crate::geometry::{Aabb, Primitive, Surface};
 
@@ -57,7 +56,7 @@ pub struct Container {
 /// }
 /// ```
 #[typetag::serde(tag = "type")]
-pub trait Boundary: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait Boundary: Debug + Send + Sync + dyn_clone::DynClone {
     /// Signed distance from `p` to the surface (negative inside a solid) and
     /// the unit normal pointing from the surface toward `p`.
     fn surface(&self, p: DVec2) -> Surface;

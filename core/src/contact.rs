@@ -2,7 +2,6 @@
 
 use std::fmt::Debug;
 
-use crate::any::AsAny;
 use crate::error::FieldError;
 
 /// The normal force between two touching discs.
@@ -19,7 +18,7 @@ use crate::error::FieldError;
 /// calls the law with the image's overlap `2 delta`, `d_ij = d_i` and
 /// `v_n = 2 v_i · n`. Called for every touching pair every step: keep it lean.
 #[typetag::serde(tag = "type")]
-pub trait ContactLaw: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait ContactLaw: Debug + Send + Sync + dyn_clone::DynClone {
     /// Force on `i` along `n`.
     fn normal_force(&self, delta: f64, d_ij: f64, v_n: f64, damping_scale: f64) -> f64;
 

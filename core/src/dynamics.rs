@@ -2,73 +2,137 @@
 
 use std::fmt::Debug;
 
-use crate::any::AsAny;
 use crate::error::{Error, FieldError, Result};
 use crate::event::Events;
-use crate::exit::ExitRule;
-use crate::reinjection::Reinjection;
+use crate::recycler::Recycler;
 use crate::rng::SimRng;
 use crate::world::World;
 
+/// What kind of model a [`Model`] is, for the tools that present its
+/// results (the command line, the figures, the benchmark).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ModelInfo {
+    /// One unit of model time, for flow rates: "cycle", "time unit".
+    pub time_unit: &'static str,
+    /// One step, plural, for counts of steps: "cycles", "time steps".
+    pub steps: &'static str,
+    /// The work of one particle in one step, plural, for throughputs:
+    /// "trial moves", "particle-steps".
+    pub work: &'static str,
+    /// Whether particles carry velocities (snapshots colour them by speed).
+    pub inertial: bool,
+    /// The field of the model table that holds its time step (`"dt"`), for
+    /// tools that warm a system up with a coarser one; `None` for a fixed
+    /// step such as a Monte Carlo cycle.
+    pub time_step: Option<&'static str>,
+    /// Type name of the placement used when the scenario names none.
+    pub default_placement: &'static str,
+    /// Type name of the reinjection used when the scenario names none.
+    pub default_reinjection: &'static str,
+}
+
 /// A model as written in a scenario file (`[model] type = "MonteCarlo"`):
 /// configuration that builds the per-replica [`Dynamics`].
+///
+/// Contract: [`Model::build`] is called once per replica with the placed
+/// world; [`Model::steps`] converts every duration of the scenario
+/// (`run.warmup`, `run.measure`, an observer's `every`, ...) from model
+/// time into steps; [`Model::info`] says how to present its results.
+///
+/// ```
+/// use discflow_core::{Dynamics, Events, Model, ModelInfo, Recycler, Result, SimRng, World};
+/// use serde::{Deserialize, Serialize};
+///
+/// /// Nothing moves, ever: a model for testing observers.
+/// #[derive(Debug, Clone, Serialize, Deserialize)]
+/// struct Frozen;
+///
+/// struct FrozenDynamics;
+/// impl Dynamics for FrozenDynamics {
+///     fn step(&mut self, _: &mut World, _: &mut SimRng, _: &mut Events) -> Result<()> {
+///         Ok(())
+///     }
+/// }
+///
+/// #[typetag::serde]
+/// impl Model for Frozen {
+///     fn info(&self) -> ModelInfo {
+///         ModelInfo {
+///             time_unit: "step", steps: "steps", work: "particle-steps", inertial: false,
+///             time_step: None, default_placement: "RandomSequential", default_reinjection: "TopWindow",
+///         }
+///     }
+///     fn steps(&self, duration: f64) -> Result<u64, String> {
+///         (duration >= 0.0 && duration.fract() == 0.0).then_some(duration as u64)
+///             .ok_or_else(|| format!("expected a whole number of steps, got {duration}"))
+///     }
+///     fn step_time(&self) -> f64 { 1.0 }
+///     fn build(&self, _: &World, _: Recycler) -> Result<Box<dyn Dynamics>> {
+///         Ok(Box::new(FrozenDynamics))
+///     }
+/// }
+///
+/// assert_eq!(Frozen.steps(20.0), Ok(20));
+/// ```
 #[typetag::serde(tag = "type")]
-pub trait Model: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait Model: Debug + Send + Sync + dyn_clone::DynClone {
     /// Checks the fields; the error names the field (`"proposal.sigma"`).
     fn validate(&self) -> Result<(), FieldError> {
         Ok(())
     }
 
-    /// Number of steps in `duration` of model time (`run.warmup`,
-    /// `run.measure`): cycles for Monte Carlo, `duration / dt` for MD.
-    /// The error says what was expected (the caller adds the field).
+    /// What kind of model this is.
+    fn info(&self) -> ModelInfo;
+
+    /// Number of steps in `duration` of model time: cycles for Monte Carlo,
+    /// `duration / dt` for MD. The error says what was expected (the caller
+    /// adds the field).
     fn steps(&self, duration: f64) -> Result<u64, String>;
 
     /// Model time of one step: 1 cycle, or `dt`.
     fn step_time(&self) -> f64;
-
-    /// What one unit of model time is called, for flow rates ("cycle").
-    fn time_unit(&self) -> &'static str;
-
-    /// Whether discs never overlap each other or a boundary (hard-core
-    /// Monte Carlo); `discflow run --check` then scans for overlaps.
-    fn hard_core(&self) -> bool {
-        true
-    }
-
-    /// Type name of the placement used when the scenario names none.
-    fn default_placement(&self) -> &'static str {
-        "RandomSequential"
-    }
-
-    /// Type name of the reinjection used when the scenario names none.
-    fn default_reinjection(&self) -> &'static str {
-        "TopWindow"
-    }
 
     /// Side of the neighbour-grid cells for discs up to `max_diameter`.
     fn cell_size(&self, max_diameter: f64) -> f64 {
         max_diameter
     }
 
-    /// Builds the dynamics of one replica. `reinjection` is `None` when the
-    /// scenario has no exit.
-    fn build(
-        &self,
-        world: &World,
-        exit: ExitRule,
-        reinjection: Option<Box<dyn Reinjection>>,
-    ) -> Result<Box<dyn Dynamics>>;
+    /// Builds the dynamics of one replica. `recycler` handles the exit and
+    /// reinjection of the scenario ([`Recycler::closed`] when nothing can
+    /// leave); the dynamics calls it for every particle that leaves.
+    fn build(&self, world: &World, recycler: Recycler) -> Result<Box<dyn Dynamics>>;
 }
 
 dyn_clone::clone_trait_object!(Model);
 
-/// One replica's running model.
+/// One replica's running model: the only thing that changes the world
+/// during a run.
 ///
 /// Contract: [`Dynamics::step`] advances the world by one step (one
 /// position-update cycle, one time step), keeps the world's invariants (see
 /// [`World`]) and pushes every egress, reentry and waiting particle into
-/// `events`, which the engine has cleared.
+/// `events`, which the engine has cleared (the [`Recycler`] does both for
+/// particles that leave). Randomness comes from `rng` only.
+///
+/// ```
+/// use discflow_core::{Dynamics, Events, Result, SimRng, World};
+///
+/// /// Every active disc drifts right by `dx` each step, overlaps or not.
+/// struct Drift { dx: f64 }
+///
+/// impl Dynamics for Drift {
+///     fn step(&mut self, world: &mut World, _rng: &mut SimRng, _events: &mut Events) -> Result<()> {
+///         for i in 0..world.len() {
+///             if world.particles().state[i] == discflow_core::ParticleState::Active {
+///                 let p = world.position(i);
+///                 world.move_to(i, p + discflow_core::DVec2::new(self.dx, 0.0));
+///             }
+///         }
+///         Ok(())
+///     }
+/// }
+/// # let _ = Drift { dx: 0.1 };
+/// ```
 pub trait Dynamics: Send {
     /// Called once before the first step.
     fn setup(&mut self, _world: &mut World, _rng: &mut SimRng) -> Result<()> {
@@ -77,6 +141,13 @@ pub trait Dynamics: Send {
 
     /// Advances one step.
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()>;
+
+    /// Whether discs never overlap each other or a boundary (hard-core
+    /// Monte Carlo); `discflow run --check` then scans for overlaps.
+    /// Default: no.
+    fn hard_core(&self) -> bool {
+        false
+    }
 
     /// Heap memory held by the dynamics (for `discflow bench`).
     fn heap_bytes(&self) -> usize {

@@ -5,7 +5,8 @@
 //! repeat warmup steps:   dynamics.step
 //! setup observers
 //! repeat measure steps:  dynamics.step → count egress, track clogging
-//!                        → observers.on_event(each event), observers.observe(world)
+//!                        → each observer: on_event(each event);
+//!                          observe(world) when its trigger fires
 //! finish observers → RunOutcome
 //! ```
 
@@ -18,7 +19,7 @@ use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::event::Events;
 use crate::invariants::{self, Expectations};
-use crate::observer::Observer;
+use crate::observer::{self, Observer, Scheduled};
 use crate::rng::SimRng;
 use crate::world::World;
 
@@ -74,7 +75,8 @@ pub struct RunOutcome {
     pub clogged: bool,
     /// Whether the run stopped before the end of the window (clogged).
     pub stopped_early: bool,
-    /// Each observer's result, keyed by its type name, in scenario order.
+    /// Each observer's result, in scenario order, keyed as
+    /// [`observer::keys`] says (its type name, `Name_2` for a second one).
     pub observers: Vec<(String, serde_json::Value)>,
 }
 
@@ -138,10 +140,10 @@ pub struct RunControl<'a> {
     /// Receives the checkpoints.
     pub on_checkpoint: Option<CheckpointSink<'a>>,
     /// Check the world's invariants ([`invariants::check`]) every this many
-    /// steps; a violation ends the run with [`Error::Run`].
+    /// steps; a violation ends the run with [`Error::Run`]. The checks
+    /// include overlaps when the dynamics are hard-core
+    /// ([`Dynamics::hard_core`]).
     pub check_every: Option<u64>,
-    /// Whether the model is hard-core (the checks then include overlaps).
-    pub hard_core: bool,
 }
 
 /// Runs one replica.
@@ -150,7 +152,7 @@ pub struct Engine {
     pub world: World,
     dynamics: Box<dyn Dynamics>,
     rng: SimRng,
-    observers: Vec<Box<dyn Observer>>,
+    observers: Vec<Scheduled>,
     events: Events,
     ready: bool,
     state: RunState,
@@ -158,12 +160,12 @@ pub struct Engine {
 }
 
 impl Engine {
-    /// An engine for a placed world.
+    /// An engine for a placed world; `rng` is the dynamics' random stream.
     pub fn new(
         world: World,
         dynamics: Box<dyn Dynamics>,
         rng: SimRng,
-        observers: Vec<Box<dyn Observer>>,
+        observers: Vec<Scheduled>,
     ) -> Self {
         let count = world.len();
         Self {
@@ -231,8 +233,8 @@ impl Engine {
     }
 
     /// The observers, in scenario order (to tell them where files go).
-    pub fn observers_mut(&mut self) -> &mut [Box<dyn Observer>] {
-        &mut self.observers
+    pub fn observers_mut(&mut self) -> impl Iterator<Item = &mut Box<dyn Observer>> {
+        self.observers.iter_mut().map(|s| &mut s.observer)
     }
 
     /// Where the run is.
@@ -245,7 +247,7 @@ impl Engine {
         let observers = if self.state.phase == Phase::Measure {
             self.observers
                 .iter()
-                .map(|o| o.save_state())
+                .map(|o| o.observer.save_state())
                 .collect::<Result<Vec<_>>>()?
         } else {
             Vec::new()
@@ -317,8 +319,8 @@ impl Engine {
         self.dynamics.restore_state(&self.world, cp.dynamics)?;
         if cp.run.phase == Phase::Measure {
             for (o, state) in self.observers.iter_mut().zip(cp.observers) {
-                o.setup(&self.world, plan)?;
-                o.restore_state(state)?;
+                o.observer.setup(&self.world, plan)?;
+                o.observer.restore_state(state)?;
             }
         }
         self.rng = cp.rng;
@@ -339,7 +341,7 @@ impl Engine {
             invariants::check(
                 &self.world,
                 Expectations {
-                    hard_core: ctl.hard_core,
+                    hard_core: self.dynamics.hard_core(),
                     count: self.count,
                 },
             )
@@ -378,26 +380,48 @@ impl Engine {
         };
         ctl.checkpoint_every = ctl.checkpoint_every.filter(|k| *k > 0);
         ctl.check_every = ctl.check_every.filter(|k| *k > 0);
-        let total = plan.warmup + plan.measure;
         if self.state.phase == Phase::Warmup {
-            while self.state.done < plan.warmup {
-                self.events.clear();
-                self.dynamics
-                    .step(&mut self.world, &mut self.rng, &mut self.events)?;
-                self.state.done += 1;
-                self.after_step(self.state.done, total, &mut ticker, &mut ctl)?;
-            }
-            ticker.flush(0);
-            for o in &mut self.observers {
-                o.setup(&self.world, plan)?;
-            }
-            self.state = RunState {
-                phase: Phase::Measure,
-                ..RunState::default()
-            };
+            self.warm_up(plan, &mut ticker, &mut ctl)?;
         }
+        let stopped_early = self.measure(plan, &mut ticker, &mut ctl)?;
+        self.outcome(plan, stopped_early)
+    }
 
-        let mut stopped_early = false;
+    /// The rest of the warm-up, then the observers' setup.
+    fn warm_up(
+        &mut self,
+        plan: &RunPlan,
+        ticker: &mut Ticker<'_>,
+        ctl: &mut RunControl<'_>,
+    ) -> Result<()> {
+        let total = plan.warmup + plan.measure;
+        while self.state.done < plan.warmup {
+            self.events.clear();
+            self.dynamics
+                .step(&mut self.world, &mut self.rng, &mut self.events)?;
+            self.state.done += 1;
+            self.after_step(self.state.done, total, ticker, ctl)?;
+        }
+        ticker.flush(0);
+        for o in &mut self.observers {
+            o.observer.setup(&self.world, plan)?;
+        }
+        self.state = RunState {
+            phase: Phase::Measure,
+            ..RunState::default()
+        };
+        Ok(())
+    }
+
+    /// The rest of the measurement window; whether it stopped early
+    /// (clogged, with `stop_when_clogged`).
+    fn measure(
+        &mut self,
+        plan: &RunPlan,
+        ticker: &mut Ticker<'_>,
+        ctl: &mut RunControl<'_>,
+    ) -> Result<bool> {
+        let total = plan.warmup + plan.measure;
         while self.state.done < plan.measure {
             self.events.clear();
             self.dynamics
@@ -411,6 +435,7 @@ impl Engine {
                 time: steps as f64 * plan.step_time,
             };
             let left = self.events.egress_count();
+            let mut stopped_early = false;
             if left > 0 {
                 st.egress += left;
                 st.longest_gap = st.longest_gap.max(steps - st.last_egress - 1);
@@ -422,26 +447,34 @@ impl Engine {
             }
             for o in &mut self.observers {
                 for e in self.events.as_slice() {
-                    o.on_event(e, &info);
+                    o.observer.on_event(e, &info);
                 }
-                o.observe(&self.world, &info);
+                if o.trigger.fires(steps) {
+                    o.observer.observe(&self.world, &info);
+                }
             }
             if stopped_early {
                 ticker.tick();
-                break;
+                ticker.flush(plan.measure - steps);
+                return Ok(true);
             }
-            self.after_step(plan.warmup + steps, total, &mut ticker, &mut ctl)?;
+            self.after_step(plan.warmup + steps, total, ticker, ctl)?;
         }
+        ticker.flush(0);
+        Ok(false)
+    }
+
+    /// The counts and the observers' results of a finished window.
+    fn outcome(&mut self, plan: &RunPlan, stopped_early: bool) -> Result<RunOutcome> {
         let st = self.state;
         let steps = st.done;
-        // a replica stopped early reports the steps it will not run
-        ticker.flush(plan.measure - steps);
         let longest_gap = st.longest_gap.max(steps - st.last_egress);
         let clogged = plan.clog_steps.is_some_and(|c| longest_gap > c);
+        let keys = observer::keys(self.observers.iter().map(|o| o.observer.typetag_name()));
         let mut results = Vec::with_capacity(self.observers.len());
-        for o in &mut self.observers {
-            let value = o.finish(&self.world, plan)?;
-            results.push((o.typetag_name().to_string(), value));
+        for (o, key) in self.observers.iter_mut().zip(keys) {
+            let value = o.observer.finish(&self.world, plan)?;
+            results.push((key, value));
         }
         Ok(RunOutcome {
             egress: st.egress,
@@ -533,7 +566,7 @@ mod tests {
         assert_eq!(o.longest_gap, 54);
         assert!(
             !o.clogged,
-            "a stretch of exactly clog_cycles is not clogged"
+            "a stretch of exactly clog_time is not clogged"
         );
         assert!(run(vec![15, 50, 105], 100, 53, false).clogged);
         // a stretch touching the end of the window counts

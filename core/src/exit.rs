@@ -4,7 +4,6 @@ use std::fmt::Debug;
 
 use glam::DVec2;
 
-use crate::any::AsAny;
 use crate::error::FieldError;
 
 /// Says when a particle has left (gone through the orifice, below the cut).
@@ -12,7 +11,7 @@ use crate::error::FieldError;
 /// Without an `[exit]` table a scenario uses its container's exit line
 /// (`y < 0` for a hopper, `y < H` for a cut hopper).
 #[typetag::serde(tag = "type")]
-pub trait Exit: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait Exit: Debug + Send + Sync + dyn_clone::DynClone {
     /// Whether a particle whose centre is at `p` has left.
     fn has_left(&self, p: DVec2) -> bool;
 

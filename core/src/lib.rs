@@ -12,16 +12,19 @@
 //! | [`Model`] | configuration that builds a [`Dynamics`] | scene | – |
 //! | [`Dynamics`] | advances the world one step (cycle or time step) | world | world |
 //! | [`MoveProposal`] | proposes a trial displacement | particle | – |
-//! | [`AcceptanceRule`] | accepts or rejects a trial position | world | – |
+//! | [`AcceptanceRule`] | accepts or rejects a [`Trial`] | world | – |
 //! | [`ContactLaw`] | normal force between touching soft discs (MD) | pair | – |
 //! | [`Boundary`] | fixed geometry: surface distance and normal | – | – |
 //! | [`Exit`] | says when a particle has left the system | position | – |
 //! | [`Reinjection`] | says where a particle that left comes back | world | – |
 //! | [`Placement`] | builds the initial state | scene | world |
-//! | [`Observer`] | measures: sees events and the world after each step | world | itself |
+//! | [`Observer`] | measures: sees events, and the world when its [`Trigger`] fires | world | itself |
+//!
+//! The [`Recycler`] applies [`Exit`] and [`Reinjection`] for every model;
+//! the [`Engine`] runs one replica; [`outputs`] declares the figures and
+//! tables observers give.
 
 pub mod acceptance;
-pub mod any;
 pub mod boundary;
 pub mod checkpoint;
 pub mod contact;
@@ -34,37 +37,43 @@ pub mod geometry;
 pub mod grid;
 pub mod invariants;
 pub mod observer;
+pub mod outputs;
 pub mod particles;
 pub mod placement;
 pub mod proposal;
+pub mod recycler;
 pub mod registry;
 pub mod reinjection;
 pub mod rng;
 pub mod scene;
+pub mod trial;
+pub mod trigger;
 pub mod world;
 pub mod xyz;
 
 pub use acceptance::AcceptanceRule;
-pub use any::AsAny;
 pub use boundary::{Boundary, Container};
 pub use checkpoint::{Checkpoint, RunState};
 pub use contact::ContactLaw;
-pub use dynamics::{Dynamics, Model};
-pub use engine::{Engine, Phase, RunOutcome, RunPlan, StepInfo};
+pub use dynamics::{Dynamics, Model, ModelInfo};
+pub use engine::{Engine, Phase, RunControl, RunOutcome, RunPlan, StepInfo};
 pub use error::{Error, FieldError, Result};
 pub use event::{Event, Events};
-pub use exit::Exit;
+pub use exit::{Exit, ExitRule};
 pub use geometry::{Aabb, Primitive, Surface};
 pub use glam::DVec2;
-pub use observer::Observer;
+pub use observer::{Observer, Scheduled};
 pub use particles::{ParticleState, Particles};
 pub use placement::Placement;
 pub use proposal::MoveProposal;
+pub use recycler::Recycler;
 pub use registry::{PluginInfo, PluginKind};
 pub use reinjection::Reinjection;
 pub use rng::SimRng;
 pub use scene::Scene;
+pub use trial::Trial;
+pub use trigger::Trigger;
 pub use world::World;
 
 /// Re-exported so that plugin crates use the same versions as discflow.
-pub use {dyn_clone, inventory, serde, serde_json, typetag};
+pub use {dyn_clone, inventory, serde, serde_json, toml, typetag};

@@ -2,7 +2,6 @@
 
 use std::fmt::Debug;
 
-use crate::any::AsAny;
 use crate::error::FieldError;
 use crate::rng::SimRng;
 use crate::world::World;
@@ -15,7 +14,7 @@ use crate::world::World;
 /// randomness only from `rng`. When the particles do not fit it returns an
 /// error that says how many did.
 #[typetag::serde(tag = "type")]
-pub trait Placement: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait Placement: Debug + Send + Sync + dyn_clone::DynClone {
     /// Places every particle.
     fn place(&self, world: &mut World, rng: &mut SimRng) -> Result<(), FieldError>;
 

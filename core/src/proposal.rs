@@ -4,7 +4,6 @@ use std::fmt::Debug;
 
 use glam::DVec2;
 
-use crate::any::AsAny;
 use crate::error::{FieldError, Result};
 use crate::rng::SimRng;
 use crate::world::World;
@@ -35,7 +34,7 @@ use crate::world::World;
 /// }
 /// ```
 #[typetag::serde(tag = "type")]
-pub trait MoveProposal: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait MoveProposal: Debug + Send + Sync + dyn_clone::DynClone {
     /// The displacement to try for particle `i`.
     fn propose(&mut self, i: usize, world: &World, rng: &mut SimRng) -> DVec2;
 

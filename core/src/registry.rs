@@ -90,3 +90,37 @@ pub fn plugins() -> Vec<&'static PluginInfo> {
     all.sort_by_key(|p| (p.kind, p.name));
     all
 }
+
+/// The value of a plugin trait object as its concrete type `T`, rebuilt
+/// from its configuration: serialised (typetag writes `{"type": "Name",
+/// ...fields}`) and read back as a `T`. Kernel registries use it to run a
+/// registered plugin in a loop monomorphised for `T` without any downcast;
+/// it happens once per replica. `None` when the configuration does not read
+/// as a `T`; the caller also compares the type names, since two types with
+/// the same fields would both read.
+///
+/// ```
+/// use discflow_core::{MoveProposal, SimRng, World, registry};
+/// use serde::{Deserialize, Serialize};
+///
+/// #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// struct Still { scale: f64 }
+/// #[typetag::serde]
+/// impl MoveProposal for Still {
+///     fn propose(&mut self, _: usize, _: &World, _: &mut SimRng) -> discflow_core::DVec2 {
+///         discflow_core::DVec2::ZERO
+///     }
+/// }
+///
+/// let boxed: Box<dyn MoveProposal> = Box::new(Still { scale: 0.5 });
+/// assert_eq!(registry::rebuild::<Still>(&*boxed), Some(Still { scale: 0.5 }));
+/// ```
+pub fn rebuild<T: serde::de::DeserializeOwned>(
+    plugin: &(impl serde::Serialize + ?Sized),
+) -> Option<T> {
+    let mut value = serde_json::to_value(plugin).ok()?;
+    if let Some(fields) = value.as_object_mut() {
+        fields.remove("type");
+    }
+    serde_json::from_value(value).ok()
+}

@@ -4,7 +4,6 @@ use std::fmt::Debug;
 
 use glam::DVec2;
 
-use crate::any::AsAny;
 use crate::error::FieldError;
 use crate::rng::SimRng;
 use crate::scene::Scene;
@@ -19,7 +18,7 @@ use crate::world::World;
 /// now; it must not return a position that overlaps anything if the model
 /// is hard-core (check with [`World::overlaps`]).
 #[typetag::serde(tag = "type")]
-pub trait Reinjection: AsAny + Debug + Send + Sync + dyn_clone::DynClone {
+pub trait Reinjection: Debug + Send + Sync + dyn_clone::DynClone {
     /// Called once per replica, before the first step, with the geometry
     /// (for example to read the container's top border).
     fn setup(&mut self, _scene: &Scene) -> Result<(), FieldError> {

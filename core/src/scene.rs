@@ -1,16 +1,18 @@
 //! The fixed part of a system: its boundaries, compiled for fast queries.
 //!
 //! A scene is built once per scenario and shared (read-only) by all replicas.
-//! Built-in boundaries arrive as [`Primitive`]s; for every grid cell the
+//! Boundaries describe themselves as [`Primitive`]s (segments, arcs, solid
+//! discs) where they can; for every cell of the scene's [`GridLayout`] the
 //! scene lists the pieces a disc centred in that cell could touch, so the
 //! overlap test of a disc far from every wall costs one empty-list check.
+//! Every replica's neighbour grid uses the same layout.
 
 use glam::DVec2;
 
 use crate::boundary::{Boundary, Container};
 use crate::error::FieldError;
 use crate::geometry::{Aabb, Primitive, Surface};
-use crate::grid::CellGrid;
+use crate::grid::GridLayout;
 
 /// The shape of one piece of a boundary surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,10 +41,8 @@ pub struct Scene {
     container: Option<Container>,
     area: Aabb,
     periodic: Option<Aabb>,
-    cell: f64,
-    requested_cell: f64,
+    layout: GridLayout,
     max_radius: f64,
-    dims: (i32, i32),
     all: Vec<Piece>,
     cell_start: Vec<u32>,
     cell_pieces: Vec<Piece>,
@@ -52,9 +52,10 @@ pub struct Scene {
 pub const MAX_EXTENT: f64 = 1e7;
 
 impl Scene {
-    /// Compiles `boundaries` for discs up to `max_diameter` and a grid of
-    /// cells of side `cell` (at least `max_diameter`). Validates every
-    /// boundary (errors are relative to the scenario root: `boundaries.1.height`).
+    /// Compiles `boundaries` for discs of diameters `min_diameter` to
+    /// `max_diameter` and grid cells of side at least `cell` (and at least
+    /// `max_diameter`). Validates every boundary (errors are relative to the
+    /// scenario root: `boundaries.1.height`).
     pub fn new(
         boundaries: Vec<Box<dyn Boundary>>,
         min_diameter: f64,
@@ -65,134 +66,35 @@ impl Scene {
             b.validate()
                 .map_err(|e| e.within(format!("boundaries.{i}")))?;
         }
-        let mut container = None;
-        for (i, b) in boundaries.iter().enumerate() {
-            if let Some(c) = b.container() {
-                if container.is_some() {
-                    return Err(FieldError::new(
-                        format!("boundaries.{i}"),
-                        "a second container (Hopper or box); a scenario has at most one",
-                    ));
-                }
-                container = Some((c, i));
-            }
-        }
-        for (i, b) in boundaries.iter().enumerate() {
-            if container.map(|(_, ci)| ci) == Some(i) {
-                continue;
-            }
-            let with = container
-                .as_ref()
-                .map(|(c, ci)| (c, boundaries[*ci].as_ref()));
-            b.check_fit(with, min_diameter)
-                .map_err(|e| e.within(format!("boundaries.{i}")))?;
-        }
-
-        let mut all = Vec::new();
-        let mut area: Option<Aabb> = None;
-        for (i, b) in boundaries.iter().enumerate() {
-            let damping = b.damping();
-            match b.primitives() {
-                Some(prims) => all.extend(prims.into_iter().map(|p| Piece {
-                    shape: Shape::Primitive(p),
-                    damping,
-                })),
-                None => all.push(Piece {
-                    shape: Shape::Custom(i as u32),
-                    damping,
-                }),
-            }
-            if let Some(bb) = b.bounds() {
-                area = Some(area.map_or(bb, |a| a.union(bb)));
-            }
-        }
-        let Some(area) = area else {
-            return Err(FieldError::new(
-                "boundaries",
-                "no boundary has a finite extent; add a container such as type = \"Hopper\"",
-            ));
-        };
-        // beyond this, positions lose the precision of a trial step and the
-        // cell lists the memory of the machine
-        let limit = MAX_EXTENT * max_diameter;
-        for (i, b) in boundaries.iter().enumerate() {
-            if let Some(bb) = b.bounds() {
-                let size = bb.size();
-                if !(size.x <= limit && size.y <= limit) {
-                    return Err(FieldError::new(
-                        format!("boundaries.{i}"),
-                        format!(
-                            "spans {:.3e} x {:.3e}: more than {MAX_EXTENT:e} disc diameters (lengths are in units of the disc diameter)",
-                            size.x, size.y
-                        ),
-                    ));
-                }
-            }
-        }
+        let container = find_container(&boundaries)?;
+        check_fits(&boundaries, container, min_diameter)?;
+        let extent = extent(&boundaries, max_diameter)?;
         let cell = cell.max(max_diameter);
-        let mut periodic = None;
-        let mut periodic_at = 0;
-        for (i, b) in boundaries.iter().enumerate() {
-            if let Some(bx) = b.periodic() {
-                periodic_at = i;
-                if periodic.is_some() {
-                    return Err(FieldError::new(
-                        format!("boundaries.{i}"),
-                        "a second periodic box; a scenario has at most one",
-                    ));
-                }
-                periodic = Some(bx);
-            }
-        }
-        let (area, template) = match periodic {
-            Some(bx) => {
-                let grid = CellGrid::periodic_layout(bx, cell)
-                    .map_err(|m| FieldError::new(format!("boundaries.{periodic_at}"), m))?;
-                (bx, grid)
+        let (area, periodic, layout) = match find_periodic(&boundaries)? {
+            Some((i, bx)) => {
+                let layout = GridLayout::periodic(bx, cell)
+                    .map_err(|m| FieldError::new(format!("boundaries.{i}"), m))?;
+                (bx, Some(bx), layout)
             }
             None => {
-                let area = area.expand(2.0 * cell);
-                (area, CellGrid::layout(area, cell))
+                let area = extent.expand(2.0 * cell);
+                (area, None, GridLayout::new(area, cell))
             }
         };
-        let dims = template.dims();
+        let all = pieces(&boundaries);
         let max_radius = 0.5 * max_diameter;
-        let mut scene = Scene {
+        let (cell_start, cell_pieces) = cell_lists(&layout, &all, &boundaries, max_radius);
+        Ok(Scene {
             container: container.map(|(c, _)| c),
             boundaries,
             area,
             periodic,
-            cell: template.cell_size(),
-            requested_cell: cell,
+            layout,
             max_radius,
-            dims,
             all,
-            cell_start: Vec::with_capacity((dims.0 * dims.1) as usize + 1),
-            cell_pieces: Vec::new(),
-        };
-        let reach = max_radius * (1.0 + 1e-9) + 1e-12;
-        for iy in 0..dims.1 {
-            for ix in 0..dims.0 {
-                scene.cell_start.push(scene.cell_pieces.len() as u32);
-                let cell_area = template.cell_area(ix, iy);
-                for piece in &scene.all {
-                    let near = match &piece.shape {
-                        Shape::Primitive(p) => p.distance_to_box(&cell_area) < reach,
-                        Shape::Custom(b) => {
-                            scene.boundaries[*b as usize].bounds().is_none_or(|bb| {
-                                bb.distance(0.5 * (cell_area.min + cell_area.max))
-                                    < reach + 0.5 * cell_area.size().length()
-                            })
-                        }
-                    };
-                    if near {
-                        scene.cell_pieces.push(*piece);
-                    }
-                }
-            }
-        }
-        scene.cell_start.push(scene.cell_pieces.len() as u32);
-        Ok(scene)
+            cell_start,
+            cell_pieces,
+        })
     }
 
     /// The boundaries, in scenario order.
@@ -210,24 +112,20 @@ impl Scene {
         self.area
     }
 
+    /// The cells of every replica's neighbour grid, and of the scene's own
+    /// per-cell lists of pieces.
+    pub fn layout(&self) -> &GridLayout {
+        &self.layout
+    }
+
     /// Grid cell side.
     pub fn cell_size(&self) -> f64 {
-        self.cell
+        self.layout.cell_size()
     }
 
     /// The largest disc radius the scene was compiled for.
     pub fn max_radius(&self) -> f64 {
         self.max_radius
-    }
-
-    /// An empty grid with this scene's layout, for `n` particles.
-    pub fn new_grid(&self, n: usize) -> CellGrid {
-        match self.periodic {
-            // validated in `Scene::new`
-            Some(bx) => CellGrid::periodic(bx, self.requested_cell, n)
-                .unwrap_or_else(|_| CellGrid::new(bx, self.requested_cell, n)),
-            None => CellGrid::new(self.area, self.requested_cell, n),
-        }
     }
 
     /// The periodic box, if space is periodic.
@@ -265,13 +163,19 @@ impl Scene {
         !self.all.is_empty()
     }
 
-    /// The pieces a disc at a point of raw grid coordinates `coords` can
-    /// touch: that cell's list inside the grid, every piece outside it.
+    /// The pieces a disc centred at `p` can touch (of any radius up to
+    /// [`Scene::max_radius`]).
     #[inline(always)]
-    pub fn pieces_near(&self, coords: (i32, i32)) -> &[Piece] {
-        let (ix, iy) = coords;
-        if (ix as u32) < self.dims.0 as u32 && (iy as u32) < self.dims.1 as u32 {
-            let cell = (iy * self.dims.0 + ix) as usize;
+    pub fn pieces_near(&self, p: DVec2) -> &[Piece] {
+        self.pieces_near_cell(self.layout.raw_coords(p))
+    }
+
+    /// [`Scene::pieces_near`] a point of raw grid coordinates `coords`: that
+    /// cell's list inside the grid, every piece outside it.
+    #[inline(always)]
+    pub(crate) fn pieces_near_cell(&self, coords: (i32, i32)) -> &[Piece] {
+        if self.layout.in_grid(coords) {
+            let cell = self.layout.index(coords);
             let (a, b) = (
                 self.cell_start[cell] as usize,
                 self.cell_start[cell + 1] as usize,
@@ -318,4 +222,135 @@ impl Scene {
             .iter()
             .position(|b| b.surface(p).distance < r)
     }
+}
+
+/// The container and its index: at most one boundary is one.
+fn find_container(
+    boundaries: &[Box<dyn Boundary>],
+) -> Result<Option<(Container, usize)>, FieldError> {
+    let mut container = None;
+    for (i, b) in boundaries.iter().enumerate() {
+        if let Some(c) = b.container() {
+            if container.is_some() {
+                return Err(FieldError::new(
+                    format!("boundaries.{i}"),
+                    "a second container (Hopper or box); a scenario has at most one",
+                ));
+            }
+            container = Some((c, i));
+        }
+    }
+    Ok(container)
+}
+
+/// Every boundary but the container checked against it ([`Boundary::check_fit`]).
+fn check_fits(
+    boundaries: &[Box<dyn Boundary>],
+    container: Option<(Container, usize)>,
+    min_diameter: f64,
+) -> Result<(), FieldError> {
+    for (i, b) in boundaries.iter().enumerate() {
+        if container.map(|(_, ci)| ci) == Some(i) {
+            continue;
+        }
+        let with = container
+            .as_ref()
+            .map(|(c, ci)| (c, boundaries[*ci].as_ref()));
+        b.check_fit(with, min_diameter)
+            .map_err(|e| e.within(format!("boundaries.{i}")))?;
+    }
+    Ok(())
+}
+
+/// The box holding every bounded boundary, each no larger than
+/// [`MAX_EXTENT`] diameters: beyond that, positions lose the precision of a
+/// trial step and the cell lists the memory of the machine.
+fn extent(boundaries: &[Box<dyn Boundary>], max_diameter: f64) -> Result<Aabb, FieldError> {
+    let limit = MAX_EXTENT * max_diameter;
+    let mut area: Option<Aabb> = None;
+    for (i, b) in boundaries.iter().enumerate() {
+        let Some(bb) = b.bounds() else { continue };
+        let size = bb.size();
+        if !(size.x <= limit && size.y <= limit) {
+            return Err(FieldError::new(
+                format!("boundaries.{i}"),
+                format!(
+                    "spans {:.3e} x {:.3e}: more than {MAX_EXTENT:e} disc diameters (lengths are in units of the disc diameter)",
+                    size.x, size.y
+                ),
+            ));
+        }
+        area = Some(area.map_or(bb, |a| a.union(bb)));
+    }
+    area.ok_or_else(|| {
+        FieldError::new(
+            "boundaries",
+            "no boundary has a finite extent; add a container such as type = \"Hopper\"",
+        )
+    })
+}
+
+/// The periodic box and its boundary's index: at most one boundary has one.
+fn find_periodic(boundaries: &[Box<dyn Boundary>]) -> Result<Option<(usize, Aabb)>, FieldError> {
+    let mut periodic = None;
+    for (i, b) in boundaries.iter().enumerate() {
+        if let Some(bx) = b.periodic() {
+            if periodic.is_some() {
+                return Err(FieldError::new(
+                    format!("boundaries.{i}"),
+                    "a second periodic box; a scenario has at most one",
+                ));
+            }
+            periodic = Some((i, bx));
+        }
+    }
+    Ok(periodic)
+}
+
+/// Every boundary as pieces: its primitives, or itself as a custom piece.
+fn pieces(boundaries: &[Box<dyn Boundary>]) -> Vec<Piece> {
+    let mut all = Vec::new();
+    for (i, b) in boundaries.iter().enumerate() {
+        let damping = b.damping();
+        match b.primitives() {
+            Some(prims) => all.extend(prims.into_iter().map(|p| Piece {
+                shape: Shape::Primitive(p),
+                damping,
+            })),
+            None => all.push(Piece {
+                shape: Shape::Custom(i as u32),
+                damping,
+            }),
+        }
+    }
+    all
+}
+
+/// For every cell of `layout`, the pieces a disc of radius up to
+/// `max_radius` centred in it could touch, as compressed rows: cell `c`'s
+/// pieces are `pieces[start[c]..start[c + 1]]`.
+fn cell_lists(
+    layout: &GridLayout,
+    all: &[Piece],
+    boundaries: &[Box<dyn Boundary>],
+    max_radius: f64,
+) -> (Vec<u32>, Vec<Piece>) {
+    let (nx, ny) = layout.dims();
+    let mut start = Vec::with_capacity(layout.cells() + 1);
+    let mut pieces = Vec::new();
+    let reach = max_radius * (1.0 + 1e-9) + 1e-12;
+    for iy in 0..ny {
+        for ix in 0..nx {
+            start.push(pieces.len() as u32);
+            let cell = layout.cell_area(ix, iy);
+            pieces.extend(all.iter().filter(|piece| match &piece.shape {
+                Shape::Primitive(p) => p.distance_to_box(&cell) < reach,
+                Shape::Custom(b) => boundaries[*b as usize].bounds().is_none_or(|bb| {
+                    bb.distance(0.5 * (cell.min + cell.max)) < reach + 0.5 * cell.size().length()
+                }),
+            }));
+        }
+    }
+    start.push(pieces.len() as u32);
+    (start, pieces)
 }

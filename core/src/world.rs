@@ -8,13 +8,14 @@ use glam::DVec2;
 use crate::grid::CellGrid;
 use crate::particles::{ParticleState, Particles};
 use crate::scene::Scene;
+use crate::trial::Trial;
 
 /// One replica's world.
 ///
 /// Invariant: a particle is in the grid exactly when it is
 /// [`ParticleState::Active`], at the position stored in [`Particles`].
-/// Change positions through [`World::move_to`] (one particle) or, after
-/// changing many through [`World::particles_mut`], call
+/// Change positions through [`World::move_to`] or [`World::apply`] (one
+/// particle) or, after changing many through [`World::particles_mut`], call
 /// [`World::rebuild_grid`].
 #[derive(Debug, Clone)]
 pub struct World {
@@ -26,7 +27,7 @@ pub struct World {
 impl World {
     /// A world with `particles` not yet placed (all outside the grid).
     pub fn new(scene: Arc<Scene>, mut particles: Particles) -> Self {
-        let grid = scene.new_grid(particles.len());
+        let grid = CellGrid::new(*scene.layout(), particles.len());
         particles.state.fill(ParticleState::Waiting);
         Self {
             scene,
@@ -83,27 +84,36 @@ impl World {
     /// active particle (SPEC §1 overlap rule).
     #[inline(always)]
     pub fn overlaps(&self, i: usize, p: DVec2) -> bool {
-        self.overlaps_at(i, p, self.grid.raw_coords(p))
-    }
-
-    /// [`World::overlaps`] given `coords = self.grid().raw_coords(p)`.
-    #[inline(always)]
-    pub fn overlaps_at(&self, i: usize, p: DVec2, coords: (i32, i32)) -> bool {
-        self.disc_overlaps_at(p, coords, self.particles.radius[i], i as u32)
+        self.trial_overlaps(&self.trial(i, p))
     }
 
     /// Whether a disc of radius `r` at `p` would overlap a boundary or an
     /// active particle other than `exclude`.
     #[inline(always)]
     pub fn disc_overlaps(&self, p: DVec2, r: f64, exclude: u32) -> bool {
-        self.disc_overlaps_at(p, self.grid.raw_coords(p), r, exclude)
+        self.disc_overlaps_at(p, self.grid.layout().raw_coords(p), r, exclude)
+    }
+
+    /// A trial move of particle `i` to `to`, located in the grid.
+    #[inline(always)]
+    pub fn trial(&self, i: usize, to: DVec2) -> Trial {
+        let cell = self.grid.layout().raw_coords(to);
+        Trial::new(i, self.particles.position[i], to, cell)
+    }
+
+    /// Whether the trial's particle, at its trial position, would overlap a
+    /// boundary or another active particle (SPEC §1 overlap rule).
+    #[inline(always)]
+    pub fn trial_overlaps(&self, trial: &Trial) -> bool {
+        let i = trial.particle();
+        self.disc_overlaps_at(trial.to(), trial.cell, self.particles.radius[i], i as u32)
     }
 
     #[inline(always)]
     fn disc_overlaps_at(&self, p: DVec2, coords: (i32, i32), r: f64, exclude: u32) -> bool {
-        debug_assert_eq!(coords, self.grid.raw_coords(p));
+        debug_assert_eq!(coords, self.grid.layout().raw_coords(p));
         if self.scene.has_pieces() {
-            let pieces = self.scene.pieces_near(coords);
+            let pieces = self.scene.pieces_near_cell(coords);
             if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
                 return true;
             }
@@ -129,12 +139,14 @@ impl World {
         self.grid.relocate(i, p);
     }
 
-    /// [`World::move_to`] given `coords = self.grid().raw_coords(p)`: an
-    /// interior cell needs neither the periodic wrap nor a second lookup.
+    /// Moves the trial's (active) particle to its trial position, as
+    /// [`World::move_to`] does; a target well inside the grid needs neither
+    /// the periodic wrap nor a second cell lookup.
     #[inline(always)]
-    pub fn move_to_at(&mut self, i: usize, p: DVec2, coords: (i32, i32)) {
-        debug_assert_eq!(coords, self.grid.raw_coords(p));
-        match self.grid.interior_index(coords) {
+    pub fn apply(&mut self, trial: &Trial) {
+        let (i, p) = (trial.particle(), trial.to());
+        debug_assert_eq!(trial.cell, self.grid.layout().raw_coords(p));
+        match self.grid.layout().interior_index(trial.cell) {
             Some(cell) => {
                 self.particles.position[i] = p;
                 self.grid.relocate_to_cell(i, p, cell);

@@ -1,6 +1,6 @@
 //! Hard-core acceptance: a move is accepted iff it overlaps nothing.
 
-use discflow_core::{AcceptanceRule, DVec2, PluginInfo, PluginKind, SimRng, World, inventory};
+use discflow_core::{AcceptanceRule, PluginInfo, PluginKind, SimRng, Trial, World, inventory};
 use serde::{Deserialize, Serialize};
 
 /// Accepts a trial position iff the disc there overlaps no other disc, wall
@@ -16,28 +16,8 @@ pub struct HardCore {}
 #[typetag::serde]
 impl AcceptanceRule for HardCore {
     #[inline(always)]
-    fn accept(
-        &mut self,
-        i: usize,
-        _from: DVec2,
-        to: DVec2,
-        world: &World,
-        _rng: &mut SimRng,
-    ) -> bool {
-        !world.overlaps(i, to)
-    }
-
-    #[inline(always)]
-    fn accept_at(
-        &mut self,
-        i: usize,
-        _from: DVec2,
-        to: DVec2,
-        cell: (i32, i32),
-        world: &World,
-        _rng: &mut SimRng,
-    ) -> bool {
-        !world.overlaps_at(i, to, cell)
+    fn accept(&mut self, trial: &Trial, world: &World, _rng: &mut SimRng) -> bool {
+        !world.trial_overlaps(trial)
     }
 }
 

@@ -10,6 +10,11 @@
 //! - placements: [`RandomSequential`], [`Lattice`], [`FromFile`];
 //! - [`MolecularDynamics`]: frictionless soft discs (SPEC §3) with the
 //!   [`LinearSpringDashpot`] contact and a Verlet [`NeighborList`].
+//!
+//! A (proposal, acceptance) pair registered with [`monte_carlo_kernel!`],
+//! or a contact law registered with [`molecular_dynamics_kernel!`], runs in
+//! a loop compiled for it — the built-in plugins are registered that way,
+//! and a user's crate registers its own in one line.
 
 pub mod from_file;
 pub mod gaussian_tetris;
@@ -25,11 +30,14 @@ pub mod uniform_disc;
 pub use from_file::FromFile;
 pub use lattice::Lattice;
 pub use linear_spring_dashpot::LinearSpringDashpot;
-pub use molecular_dynamics::{MdDynamics, MolecularDynamics};
+pub use molecular_dynamics::{MdDynamics, MdKernel, MolecularDynamics};
 pub use neighbor_list::NeighborList;
 
 pub use gaussian_tetris::GaussianTetris;
 pub use hard_core::HardCore;
-pub use monte_carlo::{MonteCarlo, MonteCarloDynamics};
+pub use monte_carlo::{MonteCarlo, MonteCarloDynamics, MonteCarloKernel};
+
+/// Re-exported for the kernel registration macros.
+pub use discflow_core::inventory;
 pub use random_sequential::RandomSequential;
 pub use uniform_disc::UniformDisc;

@@ -7,14 +7,16 @@ use std::sync::Arc;
 
 use discflow_core::engine::{RunPlan, StepInfo};
 use discflow_core::{
-    Error, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory, serde_json, xyz,
+    Error, FieldError, Observer, PluginInfo, PluginKind, Result, Trigger, World, inventory,
+    serde_json, xyz,
 };
 use serde::{Deserialize, Serialize};
 
 /// Writes every particle's position, velocity, diameter, counters and
 /// state to `<out>/<folder>/<replica>.xyz`: a frame when the measurement
-/// window starts, every `every` model time (cycles in Monte Carlo, time
-/// units in MD) and, with `final = true`, after the last step. The file is
+/// window starts, one each time its trigger fires (`every`: model time,
+/// cycles in Monte Carlo, time units in MD; without it, no periodic frames)
+/// and, with `final = true`, after the last step. The file is
 /// `<replica>.xyz.part` until the replica finishes. A frame can start
 /// another scenario (`[placement] type = "FromFile"`).
 ///
@@ -28,9 +30,6 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Trajectory {
-    /// Model time between frames.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub every: Option<f64>,
     /// Also write the state after the last step.
     #[serde(default, rename = "final")]
     pub final_frame: bool,
@@ -52,7 +51,6 @@ struct Run {
     path: Option<PathBuf>,
     /// The name of the file relative to the output folder.
     relative: String,
-    every_steps: Option<u64>,
     step_time: f64,
     file: Option<Arc<File>>,
     /// The first frame, written when the first step is observed (so that a
@@ -68,6 +66,16 @@ struct Progress {
     bytes: u64,
     frames: u64,
     last_step: Option<u64>,
+}
+
+/// What a checkpoint keeps: how much of the file is valid, or the first
+/// frame while nothing is written yet.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Saved {
+    #[serde(flatten)]
+    progress: Progress,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    first: Option<String>,
 }
 
 /// What [`Trajectory`] wrote.
@@ -143,15 +151,6 @@ fn fail(message: String) -> Error {
 #[typetag::serde]
 impl Observer for Trajectory {
     fn validate(&self) -> Result<(), FieldError> {
-        if let Some(e) = self.every {
-            discflow_core::error::positive("every", e)?;
-        }
-        if self.every.is_none() && !self.final_frame {
-            return Err(FieldError::new(
-                "every",
-                "expected `every` (model time between frames), `final = true`, or both",
-            ));
-        }
         let safe = !self.folder.is_empty()
             && !self.folder.starts_with('.')
             && self
@@ -183,19 +182,6 @@ impl Observer for Trajectory {
             ));
         }
         self.run.step_time = plan.step_time;
-        self.run.every_steps = match self.every {
-            None => None,
-            Some(e) => {
-                let k = (e / plan.step_time).round();
-                if k < 1.0 || (k * plan.step_time - e).abs() > 1e-6 * e {
-                    return Err(fail(format!(
-                        "observer Trajectory: every = {e} is not a whole number of steps of {}",
-                        plan.step_time
-                    )));
-                }
-                Some(k as u64)
-            }
-        };
         self.run.file = None;
         self.run.progress = Progress::default();
         self.run.error = None;
@@ -203,19 +189,13 @@ impl Observer for Trajectory {
         Ok(())
     }
 
+    fn default_trigger(&self) -> Trigger {
+        Trigger::NEVER
+    }
+
     fn observe(&mut self, world: &World, info: &StepInfo) {
-        let due = self
-            .run
-            .every_steps
-            .is_some_and(|k| info.step.is_multiple_of(k));
-        let text = if due {
-            Self::frame(world, info.step, self.run.step_time)
-        } else {
-            String::new()
-        };
-        if due || self.run.pending.is_some() {
-            self.write(&text, info.step);
-        }
+        let text = Self::frame(world, info.step, self.run.step_time);
+        self.write(&text, info.step);
     }
 
     fn finish(&mut self, world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
@@ -247,18 +227,30 @@ impl Observer for Trajectory {
             file.sync_data()
                 .map_err(|e| fail(format!("observer Trajectory: {e}")))?;
         }
-        let mut p = self.run.progress;
-        if self.run.pending.is_some() {
-            // the first frame is not on disk yet: the restored run writes it
-            p = Progress::default();
-        }
-        discflow_core::checkpoint::save_state(&p)
+        let saved = match &self.run.pending {
+            // nothing on disk yet: the restored run writes the first frame,
+            // which is the state at the start of the window, not at the restart
+            Some(first) => Saved {
+                progress: Progress::default(),
+                first: Some(first.clone()),
+            },
+            None => Saved {
+                progress: self.run.progress,
+                first: None,
+            },
+        };
+        discflow_core::checkpoint::save_state(&saved)
     }
 
     fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
-        let p: Progress = discflow_core::checkpoint::load_state("observer Trajectory", state)?;
+        let saved: Saved = discflow_core::checkpoint::load_state("observer Trajectory", state)?;
+        let p = saved.progress;
         if p.frames == 0 {
-            return Ok(()); // nothing written yet: start as a fresh replica
+            // nothing written yet: start as a fresh replica, from the saved first frame
+            if saved.first.is_some() {
+                self.run.pending = saved.first;
+            }
+            return Ok(());
         }
         let Some(path) = self.run.path.clone() else {
             return Ok(());
@@ -296,7 +288,7 @@ inventory::submit! {
     PluginInfo {
         kind: PluginKind::Observer,
         name: "Trajectory",
-        summary: "positions, velocities, diameters and counters in extended XYZ (OVITO) every `every` model time and/or at the end",
-        example: "type = \"Trajectory\"\nevery = 1000   # optional: model time between frames\nfinal = true   # optional: also the state after the last step\nfolder = \"trajectories\"   # optional",
+        summary: "positions, velocities, diameters and counters in extended XYZ (OVITO): at the start, every `every` model time, and at the end with final = true",
+        example: "type = \"Trajectory\"\nfinal = true   # optional: also the state after the last step\nfolder = \"trajectories\"   # optional",
     }
 }

@@ -12,11 +12,12 @@ use std::path::Path;
 use std::sync::Arc;
 
 use discflow_core::engine::RunPlan;
-use discflow_core::exit::ExitRule;
-use discflow_core::{FieldError, Placement, Reinjection, Scene};
+use discflow_core::{
+    ExitRule, FieldError, ModelInfo, Placement, Recycler, Reinjection, Scene, Trigger,
+};
 
 use crate::schema::Scenario;
-use crate::source::{Override, ScenarioError, Source};
+use crate::source::{Override, ScenarioError, Source, get_path};
 
 /// A scenario ready to run.
 #[derive(Debug, Clone)]
@@ -33,12 +34,14 @@ pub struct LoadedScenario {
     pub scene: Arc<Scene>,
     /// Steps per window and the clog threshold.
     pub plan: RunPlan,
-    /// The exit, compiled.
-    pub exit: ExitRule,
-    /// The reinjection rule (the model's default when there is an exit).
-    pub reinjection: Option<Box<dyn Reinjection>>,
+    /// The exit and the reinjection rule (the model's default when there
+    /// is an exit), set up for the scene; every replica gets a copy.
+    pub recycler: Recycler,
     /// The placement (the model's default unless the scenario names one).
     pub placement: Box<dyn Placement>,
+    /// When each observer observes (its `every`, or its default), in
+    /// scenario order.
+    pub triggers: Vec<Trigger>,
     /// Steps between checkpoints (`run.checkpoint`), if any.
     pub checkpoint_steps: Option<u64>,
 }
@@ -47,6 +50,11 @@ impl LoadedScenario {
     /// Total number of particles.
     pub fn particle_count(&self) -> usize {
         self.scenario.particles.iter().map(|g| g.count).sum()
+    }
+
+    /// What kind of model runs it.
+    pub fn model_info(&self) -> ModelInfo {
+        self.scenario.model.info()
     }
 }
 
@@ -130,34 +138,89 @@ pub fn load_text(
 /// be blamed on; `params` are recorded in the results.
 pub fn load_doc(
     source: &Source,
-    doc: toml::Table,
+    mut doc: toml::Table,
     origins: &[Override],
     params: serde_json::Map<String, serde_json::Value>,
 ) -> Result<LoadedScenario, ScenarioError> {
-    let err = |field: &str, msg: String| source.error(field, msg, origins);
-    let scenario: Scenario = serde_path_to_error::deserialize(type_first(toml::Value::Table(doc)))
-        .map_err(|e| {
-            let mut path = dotted(e.path());
-            // toml appends "in `key`" context lines; the path says it better
-            let message = humanize(e.inner().message().lines().next().unwrap_or("").trim());
-            // point at the unknown key itself when the file has it
-            if let Some(key) = message
-                .strip_prefix("unknown field `")
-                .and_then(|rest| rest.split('`').next())
-            {
-                let candidate = if path.is_empty() {
-                    key.to_string()
-                } else {
-                    format!("{path}.{key}")
-                };
-                if source.has(&candidate) {
-                    path = candidate;
-                }
-            }
-            err(&path, message)
-        })?;
+    let located = |e: FieldError| source.error(&e.field, e.message, origins);
+    check_renamed(&doc).map_err(located)?;
+    let every = take_every(&mut doc).map_err(located)?;
+    let scenario = deserialize(source, doc, origins)?;
+    validate(scenario, every, source.clone(), origins.to_vec(), params)
+}
 
-    validate(scenario, source.clone(), origins.to_vec(), params)
+/// Fields that were renamed: the old name is an error that gives the new one.
+const RENAMED: [(&str, &str, &str); 1] = [(
+    "run.clog_cycles",
+    "run.clog_time",
+    "the same model time without egress: cycles in Monte Carlo, time units in molecular dynamics",
+)];
+
+fn check_renamed(doc: &toml::Table) -> Result<(), FieldError> {
+    for (old, new, what) in RENAMED {
+        if get_path(doc, old).is_some() {
+            return Err(FieldError::new(
+                old,
+                format!("renamed to `{new}` ({what}); rename the field"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Takes `every` out of each `[[observers]]` table (the engine schedules
+/// every observer alike; the observer never sees it): model time, or `None`.
+fn take_every(doc: &mut toml::Table) -> Result<Vec<Option<f64>>, FieldError> {
+    let Some(toml::Value::Array(observers)) = doc.get_mut("observers") else {
+        return Ok(Vec::new());
+    };
+    let mut every = Vec::with_capacity(observers.len());
+    for (i, o) in observers.iter_mut().enumerate() {
+        let value = o.as_table_mut().and_then(|t| t.remove("every"));
+        every.push(match value {
+            None => None,
+            Some(toml::Value::Float(t)) => Some(t),
+            Some(toml::Value::Integer(t)) => Some(t as f64),
+            Some(other) => {
+                return Err(FieldError::new(
+                    format!("observers.{i}.every"),
+                    format!(
+                        "expected a number (model time between observations), got {}",
+                        other.type_str()
+                    ),
+                ));
+            }
+        });
+    }
+    Ok(every)
+}
+
+/// The typed scenario (unknown fields and plugin types are errors).
+fn deserialize(
+    source: &Source,
+    doc: toml::Table,
+    origins: &[Override],
+) -> Result<Scenario, ScenarioError> {
+    serde_path_to_error::deserialize(type_first(toml::Value::Table(doc))).map_err(|e| {
+        let mut path = dotted(e.path());
+        // toml appends "in `key`" context lines; the path says it better
+        let message = humanize(e.inner().message().lines().next().unwrap_or("").trim());
+        // point at the unknown key itself when the file has it
+        if let Some(key) = message
+            .strip_prefix("unknown field `")
+            .and_then(|rest| rest.split('`').next())
+        {
+            let candidate = if path.is_empty() {
+                key.to_string()
+            } else {
+                format!("{path}.{key}")
+            };
+            if source.has(&candidate) {
+                path = candidate;
+            }
+        }
+        source.error(&path, message, origins)
+    })
 }
 
 /// Says Rust's type names the way a scenario author thinks of them.
@@ -214,13 +277,34 @@ fn dotted(path: &serde_path_to_error::Path) -> String {
 
 fn validate(
     scenario: Scenario,
+    every: Vec<Option<f64>>,
     source: Source,
     overrides: Vec<Override>,
     params: serde_json::Map<String, serde_json::Value>,
 ) -> Result<LoadedScenario, ScenarioError> {
     let located = |e: FieldError| source.error(&e.field, e.message, &overrides);
     check_scenario(&scenario).map_err(located)?;
+    let scene = compile_scene(&scenario).map_err(located)?;
+    let (recycler, placement) = defaults(&scenario, &scene).map_err(located)?;
+    let plan = plan(&scenario).map_err(located)?;
+    let checkpoint_steps = checkpoint_steps(&scenario).map_err(located)?;
+    let triggers = triggers(&scenario, &every).map_err(located)?;
+    Ok(LoadedScenario {
+        source,
+        overrides,
+        scenario,
+        params,
+        scene: Arc::new(scene),
+        plan,
+        recycler,
+        placement,
+        triggers,
+        checkpoint_steps,
+    })
+}
 
+/// The geometry, for discs of the scenario's sizes and the model's cells.
+fn compile_scene(scenario: &Scenario) -> Result<Scene, FieldError> {
     let (dmin, dmax) = scenario
         .particles
         .iter()
@@ -228,8 +312,16 @@ fn validate(
             (lo.min(g.diameter), hi.max(g.diameter))
         });
     let cell = scenario.model.cell_size(dmax);
-    let scene = Scene::new(scenario.boundaries.clone(), dmin, dmax, cell).map_err(located)?;
+    Scene::new(scenario.boundaries.clone(), dmin, dmax, cell)
+}
 
+/// The exit (the container's unless `[exit]`), the reinjection and the
+/// placement (the model's defaults unless the scenario names them).
+fn defaults(
+    scenario: &Scenario,
+    scene: &Scene,
+) -> Result<(Recycler, Box<dyn Placement>), FieldError> {
+    let info = scenario.model.info();
     let exit = match (&scenario.exit, scene.container().and_then(|c| c.exit)) {
         (Some(e), _) => ExitRule::from_plugin(e.clone()),
         (None, Some(y)) => ExitRule::Below(y),
@@ -238,88 +330,102 @@ fn validate(
     let reinjection: Option<Box<dyn Reinjection>> = match (&scenario.reinjection, &exit) {
         (Some(r), _) => Some(r.clone()),
         (None, ExitRule::Never) => None,
-        (None, _) => Some(
-            plugin_by_name(scenario.model.default_reinjection(), "reinjection")
-                .map_err(&located)?,
-        ),
+        (None, _) => Some(plugin_by_name(info.default_reinjection, "reinjection")?),
     };
     let placement: Box<dyn Placement> = match &scenario.placement {
         Some(p) => p.clone(),
-        None => {
-            plugin_by_name(scenario.model.default_placement(), "placement").map_err(&located)?
-        }
+        None => plugin_by_name(info.default_placement, "placement")?,
     };
-    if let Some(r) = &reinjection {
-        let mut probe = r.clone();
-        probe
-            .setup(&scene)
-            .map_err(|e| located(e.within("reinjection")))?;
-    }
+    Ok((Recycler::new(exit, reinjection, scene)?, placement))
+}
 
-    let model = &scenario.model;
-    let steps = |field: &str, value: f64| {
-        model
-            .steps(value)
-            .map_err(|m| located(FieldError::new(field, m)))
-    };
+/// `value` of model time at `field` in steps.
+fn steps_of(scenario: &Scenario, field: &str, value: f64) -> Result<u64, FieldError> {
+    scenario
+        .model
+        .steps(value)
+        .map_err(|m| FieldError::new(field, m))
+}
+
+/// The windows and the clog threshold, in steps.
+fn plan(scenario: &Scenario) -> Result<RunPlan, FieldError> {
     let run = &scenario.run;
-    let warmup = steps("run.warmup", run.warmup)?;
-    let measure = steps("run.measure", run.measure)?;
+    let warmup = steps_of(scenario, "run.warmup", run.warmup)?;
+    let measure = steps_of(scenario, "run.measure", run.measure)?;
     if measure == 0 {
-        return Err(located(FieldError::new(
+        return Err(FieldError::new(
             "run.measure",
             "expected a window of at least one step",
-        )));
+        ));
     }
-    let clog_steps = if run.clog_cycles == f64::INFINITY {
+    let clog_steps = if run.clog_time == f64::INFINITY {
         None
     } else {
-        Some(steps("run.clog_cycles", run.clog_cycles)?)
+        Some(steps_of(scenario, "run.clog_time", run.clog_time)?)
     };
-    let checkpoint_steps = match run.checkpoint {
-        None => None,
-        Some(c) => {
-            let k = steps("run.checkpoint", c)?;
-            if k == 0 {
-                return Err(located(FieldError::new(
-                    "run.checkpoint",
-                    format!("expected at least one step between checkpoints, got {c}"),
-                )));
-            }
-            for (i, o) in scenario.observers.iter().enumerate() {
-                if let Err(e) = o.save_state() {
-                    let why = match e {
-                        discflow_core::Error::Run { message, .. } => message,
-                        other => other.to_string(),
-                    };
-                    return Err(located(FieldError::new(
-                        format!("observers.{i}"),
-                        format!("{why}, but run.checkpoint is set"),
-                    )));
-                }
-            }
-            Some(k)
-        }
-    };
-    let plan = RunPlan {
+    Ok(RunPlan {
         warmup,
         measure,
-        step_time: model.step_time(),
+        step_time: scenario.model.step_time(),
         clog_steps,
         stop_when_clogged: run.stop_when_clogged,
-    };
-    Ok(LoadedScenario {
-        source,
-        overrides,
-        scenario,
-        params,
-        scene: Arc::new(scene),
-        plan,
-        exit,
-        reinjection,
-        placement,
-        checkpoint_steps,
     })
+}
+
+/// `run.checkpoint` in steps; every observer must then be able to save its
+/// state.
+fn checkpoint_steps(scenario: &Scenario) -> Result<Option<u64>, FieldError> {
+    let Some(c) = scenario.run.checkpoint else {
+        return Ok(None);
+    };
+    let k = steps_of(scenario, "run.checkpoint", c)?;
+    if k == 0 {
+        return Err(FieldError::new(
+            "run.checkpoint",
+            format!("expected at least one step between checkpoints, got {c}"),
+        ));
+    }
+    for (i, o) in scenario.observers.iter().enumerate() {
+        if let Err(e) = o.save_state() {
+            let why = match e {
+                discflow_core::Error::Run { message, .. } => message,
+                other => other.to_string(),
+            };
+            return Err(FieldError::new(
+                format!("observers.{i}"),
+                format!("{why}, but run.checkpoint is set"),
+            ));
+        }
+    }
+    Ok(Some(k))
+}
+
+/// Each observer's trigger: its `every` in steps, or its default.
+fn triggers(scenario: &Scenario, every: &[Option<f64>]) -> Result<Vec<Trigger>, FieldError> {
+    let mut out = Vec::with_capacity(scenario.observers.len());
+    for (i, o) in scenario.observers.iter().enumerate() {
+        let field = format!("observers.{i}.every");
+        out.push(match every.get(i).copied().flatten() {
+            None => o.default_trigger(),
+            Some(t) if t == f64::INFINITY => Trigger::NEVER,
+            Some(t) if t.is_nan() || t <= 0.0 => {
+                return Err(FieldError::new(
+                    field,
+                    format!("expected a positive model time between observations (inf: never), got {t}"),
+                ));
+            }
+            Some(t) => match steps_of(scenario, &field, t)? {
+                0 => {
+                    return Err(FieldError::new(
+                        field,
+                        format!("expected at least one step between observations, got {t}"),
+                    ));
+                }
+                k => Trigger::every(k),
+            },
+        });
+    }
+    Ok(out)
 }
 
 /// A plugin with all its defaults, from its type name.
@@ -392,12 +498,12 @@ fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
             "expected at least 1 replica",
         ));
     }
-    if s.run.clog_cycles.is_nan() || s.run.clog_cycles < 0.0 {
+    if s.run.clog_time.is_nan() || s.run.clog_time < 0.0 {
         return Err(FieldError::new(
-            "run.clog_cycles",
+            "run.clog_time",
             format!(
                 "expected a number >= 0 (or inf to never mark a run clogged), got {}",
-                s.run.clog_cycles
+                s.run.clog_time
             ),
         ));
     }

@@ -3,9 +3,9 @@
 use std::sync::atomic::AtomicBool;
 
 use discflow_core::Checkpoint;
-use discflow_core::engine::{CheckpointSink, Engine, RunControl};
+use discflow_core::engine::{Engine, RunControl};
 use discflow_core::rng::{self, streams};
-use discflow_core::{FieldError, Particles, World};
+use discflow_core::{FieldError, Particles, Scheduled, World};
 
 use crate::load::LoadedScenario;
 use crate::results::ReplicaResult;
@@ -50,16 +50,17 @@ pub fn engine_for(
     world: World,
     seed: u64,
 ) -> discflow_core::Result<Engine> {
-    let mut reinjection = loaded.reinjection.clone();
-    if let Some(r) = reinjection.as_mut() {
-        r.setup(&loaded.scene)
-            .map_err(|e| e.within("reinjection"))?;
-    }
-    let dynamics = loaded
+    let dynamics = loaded.scenario.model.build(&world, loaded.recycler.clone())?;
+    let observers = loaded
         .scenario
-        .model
-        .build(&world, loaded.exit.clone(), reinjection)?;
-    let observers = loaded.scenario.observers.clone();
+        .observers
+        .iter()
+        .zip(&loaded.triggers)
+        .map(|(o, &trigger)| Scheduled {
+            observer: o.clone(),
+            trigger,
+        })
+        .collect();
     Ok(Engine::new(
         world,
         dynamics,
@@ -68,19 +69,15 @@ pub fn engine_for(
     ))
 }
 
-/// What the runner asks of one replica besides running it.
+/// What the runner asks of one replica besides running it: what it asks of
+/// the engine ([`RunControl`]; the checkpoint period comes from the
+/// scenario), where to continue from, and where files go.
 #[derive(Default)]
 pub struct ReplicaControl<'a> {
-    /// Told how many steps were done.
-    pub progress: Option<&'a mut dyn FnMut(u64)>,
-    /// Stop (with a checkpoint) at the next progress report.
-    pub stop: Option<&'a AtomicBool>,
+    /// Progress, stop requests, checkpoints and invariant checks.
+    pub run: RunControl<'a>,
     /// Continue from this checkpoint instead of starting afresh.
     pub resume: Option<Checkpoint>,
-    /// Receives a checkpoint every `run.checkpoint` and when stopped.
-    pub on_checkpoint: Option<CheckpointSink<'a>>,
-    /// Check the invariants every this many steps (`--check K`).
-    pub check_every: Option<u64>,
     /// The output folder, for observers that write files of their own.
     pub output: Option<&'a std::path::Path>,
 }
@@ -94,14 +91,18 @@ pub fn run(
     progress: &mut dyn FnMut(u64),
     stop: Option<&AtomicBool>,
 ) -> discflow_core::Result<ReplicaResult> {
+    let run = RunControl {
+        progress: Some(progress),
+        stop,
+        ..RunControl::default()
+    };
     run_with(
         loaded,
         stem,
         replica,
         seed,
         ReplicaControl {
-            progress: Some(progress),
-            stop,
+            run,
             ..ReplicaControl::default()
         },
     )
@@ -128,24 +129,10 @@ pub fn run_with(
     let outcome = engine.run_with(
         &loaded.plan,
         RunControl {
-            progress: ctl.progress,
-            stop: ctl.stop,
             checkpoint_every: loaded.checkpoint_steps,
-            on_checkpoint: ctl.on_checkpoint,
-            check_every: ctl.check_every,
-            hard_core: loaded.scenario.model.hard_core(),
+            ..ctl.run
         },
     )?;
-    let mut observers = serde_json::Map::new();
-    for (name, value) in outcome.observers.iter() {
-        let mut key = name.clone();
-        let mut k = 2;
-        while observers.contains_key(&key) {
-            key = format!("{name}_{k}");
-            k += 1;
-        }
-        observers.insert(key, value.clone());
-    }
     Ok(ReplicaResult {
         scenario: loaded.scenario.name.clone(),
         run: stem.to_string(),
@@ -153,12 +140,12 @@ pub fn run_with(
         seed,
         params: loaded.params.clone(),
         egress: outcome.egress,
-        cycles: outcome.steps,
+        steps: outcome.steps,
         time: outcome.time,
         flow_rate: outcome.flow_rate(),
         clogged: outcome.clogged,
         longest_gap: outcome.longest_gap,
         stopped_early: outcome.stopped_early,
-        observers,
+        observers: outcome.observers.into_iter().collect(),
     })
 }

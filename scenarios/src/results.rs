@@ -7,6 +7,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use discflow_core::observer;
 use discflow_observers::stats::mean_stderr;
 use serde::{Deserialize, Serialize};
 
@@ -30,19 +31,22 @@ pub struct ReplicaResult {
     pub params: Params,
     /// Particles that left during the measurement window.
     pub egress: u64,
-    /// Steps measured (cycles in Monte Carlo).
-    pub cycles: u64,
+    /// Steps measured: cycles in Monte Carlo, time steps in molecular
+    /// dynamics (`cycles` in files of discflow 0.1).
+    #[serde(alias = "cycles")]
+    pub steps: u64,
     /// Model time measured.
     pub time: f64,
     /// `egress / time`.
     pub flow_rate: f64,
-    /// Whether a stretch without egress exceeded `run.clog_cycles`.
+    /// Whether a stretch without egress exceeded `run.clog_time`.
     pub clogged: bool,
     /// The longest stretch of measured steps without egress.
     pub longest_gap: u64,
     /// Whether the replica stopped early because it clogged.
     pub stopped_early: bool,
-    /// Each observer's result, keyed by type name.
+    /// Each observer's result, keyed by type name (`Name_2` for a second
+    /// observer of the same type: [`discflow_core::observer::keys`]).
     pub observers: serde_json::Map<String, serde_json::Value>,
 }
 
@@ -56,7 +60,8 @@ pub struct ReplicaBrief {
     /// Egress count.
     pub egress: u64,
     /// Steps measured.
-    pub cycles: u64,
+    #[serde(alias = "cycles")]
+    pub steps: u64,
     /// Flow rate.
     pub flow_rate: f64,
     /// Clogged?
@@ -195,14 +200,15 @@ fn summarise_set(set: &RunSet, run: usize, results: &Results) -> RunSummary {
     let flowing: Vec<&ReplicaResult> = replicas.iter().copied().filter(|r| !r.clogged).collect();
     let (mean, stderr) = mean_stderr(&flowing.iter().map(|r| r.flow_rate).collect::<Vec<_>>());
     let mut observers = serde_json::Map::new();
-    for o in &set.loaded.scenario.observers {
-        let name = o.typetag_name();
+    let configured = &set.loaded.scenario.observers;
+    let keys = observer::keys(configured.iter().map(|o| o.typetag_name()));
+    for (o, key) in configured.iter().zip(keys) {
         let values: Vec<serde_json::Value> = flowing
             .iter()
-            .filter_map(|r| r.observers.get(name).cloned())
+            .filter_map(|r| r.observers.get(&key).cloned())
             .collect();
         if let Some(m) = o.merge(&values) {
-            observers.insert(name.to_string(), m);
+            observers.insert(key, m);
         }
     }
     RunSummary {
@@ -217,7 +223,7 @@ fn summarise_set(set: &RunSet, run: usize, results: &Results) -> RunSummary {
                 replica: r.replica,
                 seed: r.seed,
                 egress: r.egress,
-                cycles: r.cycles,
+                steps: r.steps,
                 flow_rate: r.flow_rate,
                 clogged: r.clogged,
                 longest_gap: r.longest_gap,
@@ -273,7 +279,7 @@ pub fn summarise(study: &Study, results: &Results) -> Summary {
         .collect();
     Summary {
         scenario: study.name.clone(),
-        time_unit: study.runs[0].loaded.scenario.model.time_unit().to_string(),
+        time_unit: study.runs[0].loaded.model_info().time_unit.to_string(),
         sweep: study.sweep.iter().map(|s| s.0.clone()).collect(),
         points,
         references,

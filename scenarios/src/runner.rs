@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{Arc, Mutex, Weak};
 use std::time::Instant;
 
-use discflow_core::Checkpoint;
+use discflow_core::{Checkpoint, RunControl};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::replica;
 use crate::results::{self, ReplicaResult, Results, Summary};
-use crate::study::{Study, Task};
+use crate::study::{RunSet, Study, Task};
 
 /// How to show progress.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -438,139 +438,14 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
         .iter()
         .map(|t| find(study, *t, &opts.out, show))
         .collect();
-    let steps_of = |t: &Task| {
-        let plan = &study.runs[t.run].loaded.plan;
-        plan.warmup + plan.measure
+    let board = Board::new(study, tasks, &found, opts);
+    let work = Work {
+        study,
+        opts,
+        board: &board,
+        stop: register_stop_flag(),
+        first_error: Mutex::new(None),
     };
-    let total_steps: u64 = tasks.iter().map(steps_of).sum();
-    let done_steps: u64 = tasks
-        .iter()
-        .zip(&found)
-        .map(|(t, f)| match f {
-            Found::Finished(_) => steps_of(t),
-            Found::Checkpoint(c) => c.steps_done(study.runs[t.run].loaded.plan.warmup),
-            Found::Nothing => 0,
-        })
-        .sum();
-    let n = tasks.len();
-    let finished_before = found
-        .iter()
-        .filter(|f| matches!(f, Found::Finished(_)))
-        .count();
-    let resumed = found
-        .iter()
-        .filter(|f| matches!(f, Found::Checkpoint(_)))
-        .count();
-    if show && (finished_before > 0 || resumed > 0) {
-        eprintln!(
-            "resuming {}: {finished_before} of {n} replicas already finished, {resumed} continue from checkpoints",
-            opts.out.display()
-        );
-    }
-    let bar = (show && std::io::stderr().is_terminal()).then(|| {
-        let bar = ProgressBar::new(total_steps);
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{spinner} {elapsed_precise} [{wide_bar}] {percent:>3}% {msg}, ETA {eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        bar.set_position(done_steps);
-        bar.reset_eta();
-        bar.set_message(format!("{finished_before}/{n} replicas"));
-        bar
-    });
-    let lines = show && bar.is_none();
-    let done = AtomicU32::new(finished_before as u32);
-    let stop = register_stop_flag();
-    let first_error: Mutex<Option<RunError>> = Mutex::new(None);
-    let started = Instant::now();
-
-    let work = |(task, state): (&Task, Found)| -> Option<(Task, ReplicaResult)> {
-        let resume = match state {
-            Found::Finished(r) => return Some((*task, *r)),
-            Found::Checkpoint(c) => Some(*c),
-            Found::Nothing => None,
-        };
-        if stop.load(Ordering::Relaxed) {
-            return None;
-        }
-        let set = &study.runs[task.run];
-        let seed = study.seed(*task);
-        let mut progress = |k: u64| {
-            if let Some(b) = &bar {
-                b.inc(k);
-            }
-        };
-        let cp_path = checkpoint_path(&opts.out, &set.stem, task.replica);
-        let mut sink = |cp: &Checkpoint| -> discflow_core::Result<()> {
-            let text = serde_json::to_string(cp).map_err(|e| discflow_core::Error::Run {
-                step: cp.steps_done(set.loaded.plan.warmup),
-                message: format!("checkpoint: {e}"),
-            })?;
-            results::write_atomic(&cp_path, text.as_bytes()).map_err(|e| {
-                discflow_core::Error::Run {
-                    step: cp.steps_done(set.loaded.plan.warmup),
-                    message: format!("cannot write the checkpoint {}: {e}", cp_path.display()),
-                }
-            })
-        };
-        let outcome = replica::run_with(
-            &set.loaded,
-            &set.stem,
-            task.replica,
-            seed,
-            replica::ReplicaControl {
-                progress: Some(&mut progress),
-                stop: Some(&stop),
-                resume,
-                on_checkpoint: Some(&mut sink),
-                check_every: opts.check_every,
-                output: Some(&opts.out),
-            },
-        );
-        if matches!(outcome, Err(discflow_core::Error::Interrupted)) {
-            return None;
-        }
-        let result = outcome
-            .map_err(|e| replica_error(study, *task, seed, e))
-            .and_then(|res| {
-                let path = results::replica_path(&opts.out, &set.stem, task.replica);
-                results::write_atomic(&path, results::to_json(&res).as_bytes())
-                    .map_err(|e| output_error(&path, e))?;
-                let _ = std::fs::remove_file(&cp_path);
-                Ok(res)
-            });
-        match result {
-            Ok(res) => {
-                let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-                if let Some(b) = &bar {
-                    b.set_message(format!("{k}/{n} replicas"));
-                }
-                if lines {
-                    eprintln!(
-                        "[{k}/{n}] {}-r{:04}: flow rate {:.6} per {}{} ({:.1} s)",
-                        set.stem,
-                        task.replica,
-                        res.flow_rate,
-                        set.loaded.scenario.model.time_unit(),
-                        if res.clogged { ", clogged" } else { "" },
-                        started.elapsed().as_secs_f64()
-                    );
-                }
-                Some((*task, res))
-            }
-            Err(e) => {
-                let mut slot = first_error.lock().unwrap_or_else(|p| p.into_inner());
-                slot.get_or_insert(e);
-                // the others stop too, each saving a checkpoint
-                stop.store(true, Ordering::Relaxed);
-                None
-            }
-        }
-    };
-
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(t) = opts.threads {
         pool = pool.num_threads(t);
@@ -579,29 +454,215 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
         threads: opts.threads.unwrap_or(0),
         message: e.to_string(),
     })?;
-    let finished: Vec<Option<(Task, ReplicaResult)>> =
-        pool.install(|| tasks.par_iter().zip(found).map(work).collect());
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
-    if let Some(e) = first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+    let finished: Vec<Option<(Task, ReplicaResult)>> = pool.install(|| {
+        tasks
+            .par_iter()
+            .zip(found)
+            .map(|(task, state)| work.task(*task, state))
+            .collect()
+    });
+    board.finish();
+    if let Some(e) = work.first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
     let results: Results = finished.into_iter().flatten().collect();
-    if results.len() < n {
-        let _ = std::fs::remove_file(opts.out.join(".write-test"));
-        return Err(RunError::Interrupted {
-            finished: results.len(),
-            checkpoints: std::fs::read_dir(opts.out.join("checkpoints")).map_or(0, |d| {
-                d.filter_map(|e| e.ok())
-                    .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
-                    .count()
-            }),
-            total: n,
-            out: opts.out.clone(),
-        });
+    if results.len() < tasks.len() {
+        return Err(interrupted(opts, results.len(), tasks.len()));
     }
     Ok(results)
+}
+
+/// The error of a run stopped before every task finished (Ctrl-C, SIGTERM).
+fn interrupted(opts: &RunOptions, finished: usize, total: usize) -> RunError {
+    let _ = std::fs::remove_file(opts.out.join(".write-test"));
+    RunError::Interrupted {
+        finished,
+        checkpoints: std::fs::read_dir(opts.out.join("checkpoints")).map_or(0, |d| {
+            d.filter_map(|e| e.ok())
+                .filter(|e| !e.file_name().to_string_lossy().starts_with('.'))
+                .count()
+        }),
+        total,
+        out: opts.out.clone(),
+    }
+}
+
+/// What the user sees of a run in progress: a bar with ETA on a terminal,
+/// else a line per finished replica (a batch log), nothing when quiet.
+struct Board {
+    bar: Option<ProgressBar>,
+    lines: bool,
+    done: AtomicU32,
+    total: usize,
+    started: Instant,
+}
+
+impl Board {
+    fn new(study: &Study, tasks: &[Task], found: &[Found], opts: &RunOptions) -> Self {
+        let show = opts.progress == ProgressMode::Auto;
+        let steps_of = |t: &Task| {
+            let plan = &study.runs[t.run].loaded.plan;
+            plan.warmup + plan.measure
+        };
+        let total_steps: u64 = tasks.iter().map(steps_of).sum();
+        let done_steps: u64 = tasks
+            .iter()
+            .zip(found)
+            .map(|(t, f)| match f {
+                Found::Finished(_) => steps_of(t),
+                Found::Checkpoint(c) => c.steps_done(study.runs[t.run].loaded.plan.warmup),
+                Found::Nothing => 0,
+            })
+            .sum();
+        let n = tasks.len();
+        let count = |f: fn(&Found) -> bool| found.iter().filter(|x| f(x)).count();
+        let finished_before = count(|f| matches!(f, Found::Finished(_)));
+        let resumed = count(|f| matches!(f, Found::Checkpoint(_)));
+        if show && (finished_before > 0 || resumed > 0) {
+            eprintln!(
+                "resuming {}: {finished_before} of {n} replicas already finished, {resumed} continue from checkpoints",
+                opts.out.display()
+            );
+        }
+        let bar = (show && std::io::stderr().is_terminal()).then(|| {
+            let bar = ProgressBar::new(total_steps);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} {elapsed_precise} [{wide_bar}] {percent:>3}% {msg}, ETA {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+            );
+            bar.set_position(done_steps);
+            bar.reset_eta();
+            bar.set_message(format!("{finished_before}/{n} replicas"));
+            bar
+        });
+        Self {
+            lines: show && bar.is_none(),
+            bar,
+            done: AtomicU32::new(finished_before as u32),
+            total: n,
+            started: Instant::now(),
+        }
+    }
+
+    /// `k` more steps done.
+    fn steps(&self, k: u64) {
+        if let Some(b) = &self.bar {
+            b.inc(k);
+        }
+    }
+
+    /// A replica finished.
+    fn finished(&self, set: &RunSet, task: Task, res: &ReplicaResult) {
+        let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        let n = self.total;
+        if let Some(b) = &self.bar {
+            b.set_message(format!("{k}/{n} replicas"));
+        }
+        if self.lines {
+            eprintln!(
+                "[{k}/{n}] {}-r{:04}: flow rate {:.6} per {}{} ({:.1} s)",
+                set.stem,
+                task.replica,
+                res.flow_rate,
+                set.loaded.model_info().time_unit,
+                if res.clogged { ", clogged" } else { "" },
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// What every worker shares.
+struct Work<'a> {
+    study: &'a Study,
+    opts: &'a RunOptions,
+    board: &'a Board,
+    stop: Arc<AtomicBool>,
+    first_error: Mutex<Option<RunError>>,
+}
+
+impl Work<'_> {
+    /// Runs (or reads back, or continues) one task; `None` when it did not
+    /// finish (stopped, or failed: the first failure is kept and the other
+    /// workers are asked to stop, each saving a checkpoint).
+    fn task(&self, task: Task, state: Found) -> Option<(Task, ReplicaResult)> {
+        let resume = match state {
+            Found::Finished(r) => return Some((task, *r)),
+            Found::Checkpoint(c) => Some(*c),
+            Found::Nothing => None,
+        };
+        if self.stop.load(Ordering::Relaxed) {
+            return None;
+        }
+        let set = &self.study.runs[task.run];
+        let seed = self.study.seed(task);
+        let cp_path = checkpoint_path(&self.opts.out, &set.stem, task.replica);
+        let mut progress = |k: u64| self.board.steps(k);
+        let mut sink = |cp: &Checkpoint| save_checkpoint(&cp_path, cp, set);
+        let outcome = replica::run_with(
+            &set.loaded,
+            &set.stem,
+            task.replica,
+            seed,
+            replica::ReplicaControl {
+                run: RunControl {
+                    progress: Some(&mut progress),
+                    stop: Some(&self.stop),
+                    on_checkpoint: Some(&mut sink),
+                    check_every: self.opts.check_every,
+                    ..RunControl::default()
+                },
+                resume,
+                output: Some(&self.opts.out),
+            },
+        );
+        if matches!(outcome, Err(discflow_core::Error::Interrupted)) {
+            return None;
+        }
+        let result = outcome
+            .map_err(|e| replica_error(self.study, task, seed, e))
+            .and_then(|res| {
+                let path = results::replica_path(&self.opts.out, &set.stem, task.replica);
+                results::write_atomic(&path, results::to_json(&res).as_bytes())
+                    .map_err(|e| output_error(&path, e))?;
+                let _ = std::fs::remove_file(&cp_path);
+                Ok(res)
+            });
+        match result {
+            Ok(res) => {
+                self.board.finished(set, task, &res);
+                Some((task, res))
+            }
+            Err(e) => {
+                let mut slot = self.first_error.lock().unwrap_or_else(|p| p.into_inner());
+                slot.get_or_insert(e);
+                self.stop.store(true, Ordering::Relaxed);
+                None
+            }
+        }
+    }
+}
+
+/// Writes a replica's checkpoint (atomically).
+fn save_checkpoint(path: &Path, cp: &Checkpoint, set: &RunSet) -> discflow_core::Result<()> {
+    let step = cp.steps_done(set.loaded.plan.warmup);
+    let text = serde_json::to_string(cp).map_err(|e| discflow_core::Error::Run {
+        step,
+        message: format!("checkpoint: {e}"),
+    })?;
+    results::write_atomic(path, text.as_bytes()).map_err(|e| discflow_core::Error::Run {
+        step,
+        message: format!("cannot write the checkpoint {}: {e}", path.display()),
+    })
 }
 
 fn replica_error(study: &Study, task: Task, seed: u64, e: discflow_core::Error) -> RunError {

@@ -27,7 +27,7 @@
 //! warmup = 20000
 //! measure = 100000
 //! replicas = 1
-//! clog_cycles = 10000
+//! clog_time = 10000            # model time without egress that marks a replica clogged
 //! # checkpoint = 100000        # save the full state every 100000 cycles
 //!
 //! [[observers]]
@@ -70,7 +70,9 @@ pub struct Scenario {
     /// Windows, replicas, clogging.
     #[serde(default)]
     pub run: RunSettings,
-    /// Measurements besides the built-in egress count.
+    /// Measurements besides the built-in egress count. Each table may also
+    /// set `every` (model time between observations), which the loader
+    /// takes out before the observer reads its fields.
     #[serde(default)]
     pub observers: Vec<Box<dyn Observer>>,
 }
@@ -102,9 +104,9 @@ pub struct RunSettings {
     #[serde(default = "default_replicas")]
     pub replicas: u32,
     /// A measured stretch longer than this without egress marks a replica
-    /// clogged (SPEC §2); model time.
+    /// clogged (SPEC §2); model time (cycles in Monte Carlo).
     #[serde(default = "default_clog")]
-    pub clog_cycles: f64,
+    pub clog_time: f64,
     /// Stop a replica as soon as it is clogged.
     #[serde(default)]
     pub stop_when_clogged: bool,
@@ -134,7 +136,7 @@ impl Default for RunSettings {
             warmup: default_warmup(),
             measure: default_measure(),
             replicas: default_replicas(),
-            clog_cycles: default_clog(),
+            clog_time: default_clog(),
             stop_when_clogged: false,
             checkpoint: None,
         }

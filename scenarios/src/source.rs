@@ -354,6 +354,20 @@ pub fn split_path(path: &str) -> Result<Vec<String>, String> {
     Ok(parts)
 }
 
+/// The value at a dotted path.
+pub fn get_path(doc: &toml::Table, path: &str) -> Option<toml::Value> {
+    let parts = split_path(path).ok()?;
+    let mut node = doc.get(&parts[0])?;
+    for part in &parts[1..] {
+        node = match node {
+            toml::Value::Table(t) => t.get(part.as_str())?,
+            toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?)?,
+            _ => return None,
+        };
+    }
+    Some(node.clone())
+}
+
 /// Removes the entry at `path` (an array element or a table key).
 pub fn remove_path(doc: &mut toml::Table, path: &str) -> Result<(), String> {
     let parts = split_path(path)?;

@@ -34,7 +34,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::load::{self, LoadedScenario, STUDY_TABLES};
 use crate::results::Params;
-use crate::source::{Override, ScenarioError, Source, remove_path, set_path, split_path};
+use crate::source::{Override, ScenarioError, Source, get_path, remove_path, set_path, split_path};
 
 /// Which run set of a study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -602,20 +602,6 @@ fn sweep_overrides(
             }
         })
         .collect()
-}
-
-/// The value at a dotted path.
-pub fn get_path(doc: &toml::Table, path: &str) -> Option<toml::Value> {
-    let parts = split_path(path).ok()?;
-    let mut node = doc.get(&parts[0])?;
-    for part in &parts[1..] {
-        node = match node {
-            toml::Value::Table(t) => t.get(part.as_str())?,
-            toml::Value::Array(a) => a.get(part.parse::<usize>().ok()?)?,
-            _ => return None,
-        };
-    }
-    Some(node.clone())
 }
 
 #[cfg(test)]

@@ -69,28 +69,17 @@ pub(super) fn bench(args: BenchArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn is_md(loaded: &LoadedScenario) -> bool {
-    loaded.scenario.model.typetag_name() == "MolecularDynamics"
-}
-
-fn unit(loaded: &LoadedScenario) -> (&'static str, &'static str) {
-    if is_md(loaded) {
-        ("particle-steps", "steps")
-    } else {
-        ("trial moves", "cycles")
-    }
-}
-
-/// An engine after the warm-up. Molecular dynamics warms up at 10 × dt:
-/// the lattice must collapse into a pile before timing means anything.
+/// An engine after the warm-up. A model with a time step warms up at 10
+/// times it: the MD lattice must collapse into a pile before timing means
+/// anything.
 fn warm(loaded: &LoadedScenario, overrides: &[Override], seed: u64) -> Result<Engine, Failure> {
     let fail = |e: discflow_core::Error| Failure::input(format!("{}: {e}", loaded.source.file));
-    if is_md(loaded) {
+    if let Some(field) = loaded.model_info().time_step {
         let dt = loaded.plan.step_time;
         let mut faster = overrides.to_vec();
         faster.push(Override::from_option(
             "bench warm-up",
-            "model.dt",
+            &format!("model.{field}"),
             toml::Value::Float(10.0 * dt),
         ));
         let fast = discflow_scenarios::load_text(&loaded.source.file, &loaded.source.text, &faster)
@@ -119,7 +108,8 @@ fn system(
     overrides: &[Override],
     threads: usize,
 ) -> Result<(), Failure> {
-    let (unit, what) = unit(loaded);
+    let info = loaded.model_info();
+    let (unit, what) = (info.work, info.steps);
     let steps = args.steps.unwrap_or(loaded.plan.measure);
     let seed = run_seed(loaded.scenario.seed, 0, 0);
     let mut engine = warm(loaded, overrides, seed)?;
@@ -128,7 +118,7 @@ fn system(
         "{}: {n} discs, warm-up {} {}s, then {} × {steps} timed {what}",
         loaded.scenario.name,
         loaded.scenario.run.warmup,
-        loaded.scenario.model.time_unit(),
+        info.time_unit,
         args.repeat
     );
     let mut rates = Vec::new();
@@ -213,7 +203,7 @@ fn scaling(args: &BenchArgs) -> Result<(), Failure> {
             let base = discflow_scenarios::load_embedded(name, &[]).map_err(Failure::input)?;
             let scale = (n as f64 / 2048.0).sqrt();
             let mut set = vec![format!("particles.0.count={n}")];
-            if is_md(&base) {
+            if base.model_info().inertial {
                 set.push(format!("boundaries.0.width={}", 83.0 * scale));
                 set.push(format!("boundaries.0.height={}", 40.0 * scale));
                 set.push("run.warmup=300".to_string());

@@ -33,7 +33,7 @@ pub(super) fn check(args: CheckArgs) -> Result<(), Failure> {
         if replicas == 1 { "" } else { "s" },
         first.run.warmup,
         first.run.measure,
-        first.model.time_unit()
+        first.model.info().time_unit
     );
     Ok(())
 }

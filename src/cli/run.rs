@@ -21,7 +21,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
     let threads = args.threads.map(|t| t as usize);
     let first = &study.runs[0].loaded;
-    let unit = first.scenario.model.time_unit();
+    let unit = first.model_info().time_unit;
     let tasks = study.tasks();
     let mine = shard.map_or(tasks.len(), |s| {
         (0..tasks.len()).filter(|k| s.owns(*k)).count()

@@ -39,17 +39,17 @@ pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
             out.display()
         ))
     })?;
-    let md = loaded.scenario.model.typetag_name() == "MolecularDynamics";
-    let title = if md {
+    let info = loaded.model_info();
+    let title = if info.inertial {
         format!(
             "{} at t = {}",
             loaded.scenario.name,
             cycles as f64 * loaded.plan.step_time
         )
     } else {
-        format!("{} after {cycles} cycles", loaded.scenario.name)
+        format!("{} after {cycles} {}", loaded.scenario.name, info.steps)
     };
-    let colouring = if md {
+    let colouring = if info.inertial {
         plot::Colouring::Speed
     } else {
         plot::Colouring::Streak

@@ -1,129 +1,13 @@
-//! Frictionless soft-disc molecular dynamics (SPEC §3).
+//! The velocity-Verlet integrator (SPEC §3), generic over the contact law.
 
-use std::collections::VecDeque;
-
-use discflow_core::error::{non_negative, positive};
-use discflow_core::exit::ExitRule;
 use discflow_core::serde_json;
 use discflow_core::{
-    ContactLaw, DVec2, Dynamics, Error, Event, Events, FieldError, Model, ParticleState,
-    PluginInfo, PluginKind, Reinjection, Result, SimRng, World, inventory,
+    ContactLaw, DVec2, Dynamics, Error, Events, ParticleState, Recycler, Result, SimRng, World,
 };
 use serde::{Deserialize, Serialize};
 
-use crate::linear_spring_dashpot::LinearSpringDashpot;
+use super::MolecularDynamics;
 use crate::neighbor_list::NeighborList;
-
-/// Newton's equations without rotation, integrated with velocity Verlet at
-/// step `dt`, under gravity `−m g ŷ`, with a contact law between touching
-/// discs and the mirror-image law against walls and obstacles.
-///
-/// Neighbours come from a Verlet list with a skin, rebuilt when a particle
-/// has moved half the skin (or one was reinjected). `run.warmup`,
-/// `run.measure` and `run.clog_cycles` are in time units.
-///
-/// ```toml
-/// [model]
-/// type = "MolecularDynamics"
-/// dt = 0.001
-/// gravity = 1e-4
-/// contact = { type = "LinearSpringDashpot", stiffness = 1.0, damping = 0.5 }
-/// skin = 0.3   # optional
-/// ```
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MolecularDynamics {
-    /// Time step.
-    pub dt: f64,
-    /// Gravitational acceleration `g`.
-    pub gravity: f64,
-    /// The contact law.
-    pub contact: Box<dyn ContactLaw>,
-    /// Verlet-list skin (units of d).
-    #[serde(default = "default_skin")]
-    pub skin: f64,
-}
-
-fn default_skin() -> f64 {
-    0.3
-}
-
-#[typetag::serde]
-impl Model for MolecularDynamics {
-    fn validate(&self) -> Result<(), FieldError> {
-        positive("dt", self.dt)?;
-        non_negative("gravity", self.gravity)?;
-        positive("skin", self.skin)?;
-        self.contact.validate().map_err(|e| e.within("contact"))
-    }
-
-    fn steps(&self, duration: f64) -> Result<u64, String> {
-        let steps = duration / self.dt;
-        let whole = steps.round();
-        if duration.is_finite() && duration >= 0.0 && (steps - whole).abs() <= 1e-6 * whole.max(1.0)
-        {
-            Ok(whole as u64)
-        } else {
-            Err(format!(
-                "molecular dynamics counts time: expected a multiple of dt = {} (>= 0), got {duration}",
-                self.dt
-            ))
-        }
-    }
-
-    fn step_time(&self) -> f64 {
-        self.dt
-    }
-
-    fn time_unit(&self) -> &'static str {
-        "time unit"
-    }
-
-    fn hard_core(&self) -> bool {
-        false
-    }
-
-    fn cell_size(&self, max_diameter: f64) -> f64 {
-        max_diameter + self.skin
-    }
-
-    fn default_placement(&self) -> &'static str {
-        "Lattice"
-    }
-
-    fn default_reinjection(&self) -> &'static str {
-        "ShiftUp"
-    }
-
-    fn build(
-        &self,
-        _world: &World,
-        exit: ExitRule,
-        reinjection: Option<Box<dyn Reinjection>>,
-    ) -> Result<Box<dyn Dynamics>> {
-        let law = (*self.contact)
-            .as_any()
-            .downcast_ref::<LinearSpringDashpot>();
-        Ok(match law {
-            Some(c) => Box::new(MdDynamics::new(Box::new(*c), self, exit, reinjection)),
-            None => Box::new(MdDynamics::<dyn ContactLaw>::new(
-                self.contact.clone(),
-                self,
-                exit,
-                reinjection,
-            )),
-        })
-    }
-}
-
-inventory::submit! {
-    PluginInfo {
-        kind: PluginKind::Model,
-        name: "MolecularDynamics",
-        summary: "frictionless soft discs: velocity Verlet, gravity, contact law, Verlet list (SPEC §3)",
-        example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin",
-    }
-}
 
 /// One replica's MD state, generic over the contact law so that the
 /// built-in law is inlined into the force loop.
@@ -131,33 +15,25 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     contact: Box<C>,
     dt: f64,
     gravity: f64,
-    exit: ExitRule,
-    reinjection: Option<Box<dyn Reinjection>>,
+    recycler: Recycler,
     accel: Vec<DVec2>,
     inv_mass: Vec<f64>,
     neighbors: NeighborList,
-    waiting: VecDeque<u32>,
     step: u64,
     min_radius: f64,
 }
 
 impl<C: ?Sized + ContactLaw> MdDynamics<C> {
-    fn new(
-        contact: Box<C>,
-        model: &MolecularDynamics,
-        exit: ExitRule,
-        reinjection: Option<Box<dyn Reinjection>>,
-    ) -> Self {
+    /// The integrator for one replica of `model`, with the contact law `contact`.
+    pub fn new(contact: Box<C>, model: &MolecularDynamics, recycler: Recycler) -> Self {
         Self {
             contact,
             dt: model.dt,
             gravity: model.gravity,
-            exit,
-            reinjection,
+            recycler,
             accel: Vec::new(),
             inv_mass: Vec::new(),
             neighbors: NeighborList::new(model.skin),
-            waiting: VecDeque::new(),
             step: 0,
             min_radius: f64::INFINITY,
         }
@@ -207,7 +83,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
                 continue;
             }
             let (xi, ri) = (x[i], r[i]);
-            let pieces = scene.pieces_near(grid.raw_coords(xi));
+            let pieces = scene.pieces_near(xi);
             for piece in pieces {
                 let s = scene.piece_surface(piece, xi);
                 let delta = ri - s.distance;
@@ -258,30 +134,24 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             .iter()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        if !matches!(self.exit, ExitRule::Never) && self.reinjection.is_none() {
-            return Err(FieldError::new(
-                "reinjection",
-                "particles can leave through the exit but no reinjection is configured",
-            )
-            .into());
-        }
-        self.waiting = (0..n as u32)
-            .filter(|&i| world.particles().state[i as usize] == ParticleState::Waiting)
-            .collect();
+        self.recycler.setup(world)?;
         self.neighbors.build(world);
         self.compute_accelerations(world);
         Ok(())
     }
 
     fn heap_bytes(&self) -> usize {
-        self.accel.capacity() * 16 + self.inv_mass.capacity() * 8 + self.neighbors.heap_bytes()
+        self.accel.capacity() * 16
+            + self.inv_mass.capacity() * 8
+            + self.neighbors.heap_bytes()
+            + self.recycler.heap_bytes()
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
         let state = MdState {
             accel: self.accel.clone(),
             neighbors: self.neighbors.clone(),
-            waiting: self.waiting.iter().copied().collect(),
+            waiting: self.recycler.save_waiting(),
             step: self.step,
         };
         discflow_core::checkpoint::save_state(&state)
@@ -290,8 +160,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
     fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
         let s: MdState = discflow_core::checkpoint::load_state("molecular dynamics", state)?;
         let n = world.len();
-        if s.accel.len() != n || !s.neighbors.fits(n) || s.waiting.iter().any(|&i| i as usize >= n)
-        {
+        if s.accel.len() != n || !s.neighbors.fits(n) {
             return Err(discflow_core::checkpoint::mismatch(format!(
                 "the saved molecular-dynamics state is not for {n} particles"
             )));
@@ -300,7 +169,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         // the list as it was: rebuilding it now would change the order in
         // which forces are summed, and so the last bits of every result
         self.neighbors = s.neighbors;
-        self.waiting = s.waiting.into();
+        self.recycler.restore_waiting(s.waiting, n)?;
         self.step = s.step;
         Ok(())
     }
@@ -309,26 +178,8 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.step += 1;
         let dt = self.dt;
         let mut rebuild = false;
-        for _ in 0..self.waiting.len() {
-            let Some(i) = self.waiting.pop_front() else {
-                break;
-            };
-            match self
-                .reinjection
-                .as_mut()
-                .and_then(|r| r.reinject(i as usize, world, rng))
-            {
-                Some(pos) => {
-                    world.activate(i as usize, pos);
-                    events.push(Event::Reentry {
-                        particle: i,
-                        position: pos,
-                    });
-                    rebuild = true;
-                }
-                None => self.waiting.push_back(i),
-            }
-        }
+        self.recycler
+            .retry_waiting(world, rng, events, |_| rebuild = true);
 
         // half kick and drift
         let limit = 0.5 * self.min_radius / dt;
@@ -357,34 +208,9 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         // exits and reinjection
         for i in 0..world.len() {
             let p = world.particles();
-            if p.state[i] != ParticleState::Active || !self.exit.has_left(p.position[i]) {
-                continue;
-            }
-            let at = p.position[i];
-            events.push(Event::Egress {
-                particle: i as u32,
-                position: at,
-            });
-            rebuild = true;
-            match self
-                .reinjection
-                .as_mut()
-                .and_then(|r| r.reinject(i, world, rng))
-            {
-                Some(pos) => {
-                    world.particles_mut().position[i] = pos;
-                    events.push(Event::Reentry {
-                        particle: i as u32,
-                        position: pos,
-                    });
-                }
-                None => {
-                    // out of the system: keep the grid consistent, queue it
-                    world.particles_mut().state[i] = ParticleState::Waiting;
-                    world.particles_mut().position[i] = at;
-                    self.waiting.push_back(i as u32);
-                    events.push(Event::Waiting { particle: i as u32 });
-                }
+            if p.state[i] == ParticleState::Active && self.recycler.has_left(p.position[i]) {
+                rebuild = true;
+                self.recycler.recycle(i, world, rng, events);
             }
         }
 
@@ -454,8 +280,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
 /// Accelerations as the integrator computes them — Verlet list, cell lists
 /// for the walls — from the world's current state (for tests).
 pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<DVec2> {
-    let mut md =
-        MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, ExitRule::Never, None);
+    let mut md = MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, Recycler::closed());
     md.accel = vec![DVec2::ZERO; world.len()];
     md.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
     md.neighbors.build(world);

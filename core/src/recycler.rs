@@ -1,0 +1,191 @@
+//! What happens to a particle that leaves: SPEC §2.4 and §3, for every model.
+
+use std::collections::VecDeque;
+
+use glam::DVec2;
+
+use crate::error::{FieldError, Result};
+use crate::event::{Event, Events};
+use crate::exit::ExitRule;
+use crate::particles::ParticleState;
+use crate::reinjection::Reinjection;
+use crate::rng::SimRng;
+use crate::scene::Scene;
+use crate::world::World;
+
+/// Exits, reinjection and the queue of particles waiting outside, for any
+/// dynamics, so that `N` is conserved the same way in every model.
+///
+/// A particle whose centre crosses the exit has left: the dynamics calls
+/// [`Recycler::recycle`], which reports the egress and asks the
+/// [`Reinjection`] rule where it comes back; if there is no room it waits
+/// outside, first come first served, and [`Recycler::retry_waiting`] tries
+/// again at the start of every later step. A particle that came back keeps
+/// no counters (`n_hit = n_no_hit = 0`).
+///
+/// The world's grid follows every move ([`World::move_to`],
+/// [`World::activate`], [`World::deactivate`]).
+#[derive(Debug, Clone)]
+pub struct Recycler {
+    exit: ExitRule,
+    reinjection: Option<Box<dyn Reinjection>>,
+    waiting: VecDeque<u32>,
+}
+
+impl Recycler {
+    /// The recycler of a scene: `exit` compiled, `reinjection` set up for
+    /// the scene (errors name the field under `reinjection`).
+    pub fn new(
+        exit: ExitRule,
+        mut reinjection: Option<Box<dyn Reinjection>>,
+        scene: &Scene,
+    ) -> Result<Self, FieldError> {
+        if let Some(r) = reinjection.as_mut() {
+            r.setup(scene).map_err(|e| e.within("reinjection"))?;
+        }
+        Ok(Self {
+            exit,
+            reinjection,
+            waiting: VecDeque::new(),
+        })
+    }
+
+    /// Nothing ever leaves (a closed box).
+    pub fn closed() -> Self {
+        Self {
+            exit: ExitRule::Never,
+            reinjection: None,
+            waiting: VecDeque::new(),
+        }
+    }
+
+    /// Called once per replica before the first step: every particle that
+    /// starts outside waits, in index order.
+    pub fn setup(&mut self, world: &World) -> Result<()> {
+        if !matches!(self.exit, ExitRule::Never) && self.reinjection.is_none() {
+            return Err(FieldError::new(
+                "reinjection",
+                "particles can leave through the exit but no reinjection is configured",
+            )
+            .into());
+        }
+        let p = world.particles();
+        self.waiting = (0..p.len() as u32)
+            .filter(|&i| p.state[i as usize] == ParticleState::Waiting)
+            .collect();
+        Ok(())
+    }
+
+    /// Whether a particle at `p` has left.
+    #[inline(always)]
+    pub fn has_left(&self, p: DVec2) -> bool {
+        self.exit.has_left(p)
+    }
+
+    /// Whether particles can come back (there is a reinjection rule).
+    #[inline(always)]
+    pub fn reinjects(&self) -> bool {
+        self.reinjection.is_some()
+    }
+
+    /// Whether some particle waits outside.
+    #[inline(always)]
+    pub fn has_waiting(&self) -> bool {
+        !self.waiting.is_empty()
+    }
+
+    /// The particles waiting outside, first come first.
+    pub fn waiting(&self) -> impl Iterator<Item = usize> + '_ {
+        self.waiting.iter().map(|&i| i as usize)
+    }
+
+    /// Where particle `i` comes back, as the reinjection rule says.
+    fn spot(&mut self, i: usize, world: &World, rng: &mut SimRng) -> Option<DVec2> {
+        self.reinjection.as_mut()?.reinject(i, world, rng)
+    }
+
+    /// The start of a step: each waiting particle, first come first served,
+    /// tries once to come back. `returned(i)` is told of each that did.
+    pub fn retry_waiting(
+        &mut self,
+        world: &mut World,
+        rng: &mut SimRng,
+        events: &mut Events,
+        mut returned: impl FnMut(usize),
+    ) {
+        for _ in 0..self.waiting.len() {
+            let Some(i) = self.waiting.pop_front() else {
+                break;
+            };
+            let spot = self.spot(i as usize, world, rng);
+            world.particles_mut().streak[i as usize] = 0;
+            match spot {
+                Some(pos) => {
+                    world.activate(i as usize, pos);
+                    events.push(Event::Reentry {
+                        particle: i,
+                        position: pos,
+                    });
+                    returned(i as usize);
+                }
+                None => self.waiting.push_back(i),
+            }
+        }
+    }
+
+    /// Particle `i`, active and at its exit position, has left: reports the
+    /// egress and brings it back, or queues it outside. Returns whether it
+    /// came back (it is then active at its new position).
+    pub fn recycle(
+        &mut self,
+        i: usize,
+        world: &mut World,
+        rng: &mut SimRng,
+        events: &mut Events,
+    ) -> bool {
+        events.push(Event::Egress {
+            particle: i as u32,
+            position: world.position(i),
+        });
+        let spot = self.spot(i, world, rng);
+        world.particles_mut().streak[i] = 0;
+        match spot {
+            Some(pos) => {
+                world.move_to(i, pos);
+                events.push(Event::Reentry {
+                    particle: i as u32,
+                    position: pos,
+                });
+                true
+            }
+            None => {
+                world.deactivate(i);
+                events.push(Event::Waiting { particle: i as u32 });
+                self.waiting.push_back(i as u32);
+                false
+            }
+        }
+    }
+
+    /// The queue, for a checkpoint.
+    pub fn save_waiting(&self) -> Vec<u32> {
+        self.waiting.iter().copied().collect()
+    }
+
+    /// Restores what [`Recycler::save_waiting`] saved, for a world of `n`
+    /// particles.
+    pub fn restore_waiting(&mut self, waiting: Vec<u32>, n: usize) -> Result<()> {
+        if waiting.iter().any(|&i| i as usize >= n) {
+            return Err(crate::checkpoint::mismatch(format!(
+                "the saved waiting queue is not for {n} particles"
+            )));
+        }
+        self.waiting = waiting.into();
+        Ok(())
+    }
+
+    /// Heap memory of the queue.
+    pub fn heap_bytes(&self) -> usize {
+        self.waiting.capacity() * 4
+    }
+}

@@ -1,0 +1,79 @@
+//! Integrators compiled for a registered contact law: the same scheme as
+//! the Monte Carlo kernels ([`crate::monte_carlo::MonteCarloKernel`]), for
+//! the one plugin in the MD force loop.
+
+use discflow_core::{ContactLaw, Dynamics, Recycler, inventory, registry};
+use serde::de::DeserializeOwned;
+
+use super::{MdDynamics, MolecularDynamics};
+use crate::LinearSpringDashpot;
+
+/// A registered contact law: builds its monomorphised integrator when a
+/// scenario's law is of its type. Register one with
+/// [`crate::molecular_dynamics_kernel!`].
+pub struct MdKernel {
+    build: fn(&MolecularDynamics, &Recycler) -> Option<Box<dyn Dynamics>>,
+}
+
+inventory::collect!(MdKernel);
+
+impl MdKernel {
+    /// The kernel of `C` (what [`crate::molecular_dynamics_kernel!`] submits).
+    pub const fn of<C: ContactLaw + DeserializeOwned + 'static>() -> Self {
+        Self {
+            build: build_law::<C>,
+        }
+    }
+}
+
+fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
+    model: &MolecularDynamics,
+    recycler: &Recycler,
+) -> Option<Box<dyn Dynamics>> {
+    let law: C = registry::rebuild(&*model.contact)
+        .filter(|c: &C| c.typetag_name() == model.contact.typetag_name())?;
+    Some(Box::new(MdDynamics::new(Box::new(law), model, recycler.clone())))
+}
+
+/// The integrator of `model`: a registered kernel's, or the one over the
+/// trait object.
+pub(super) fn build(model: &MolecularDynamics, recycler: Recycler) -> Box<dyn Dynamics> {
+    for kernel in inventory::iter::<MdKernel> {
+        if let Some(dynamics) = (kernel.build)(model, &recycler) {
+            return dynamics;
+        }
+    }
+    Box::new(MdDynamics::<dyn ContactLaw>::new(
+        model.contact.clone(),
+        model,
+        recycler,
+    ))
+}
+
+/// Registers the MD integrator compiled for a contact law, so that its
+/// force is inlined into the pair loop (see [`crate::monte_carlo_kernel!`]
+/// for the same on the Monte Carlo side):
+///
+/// ```
+/// # use discflow_core::ContactLaw;
+/// # use serde::{Deserialize, Serialize};
+/// # #[derive(Debug, Clone, Serialize, Deserialize)]
+/// # struct Hertzian { stiffness: f64 }
+/// # #[typetag::serde]
+/// # impl ContactLaw for Hertzian {
+/// #     fn normal_force(&self, delta: f64, d: f64, _vn: f64, _s: f64) -> f64 {
+/// #         self.stiffness / (d * d) * delta.powf(1.5)
+/// #     }
+/// # }
+/// discflow_models::molecular_dynamics_kernel!(Hertzian);
+/// ```
+#[macro_export]
+macro_rules! molecular_dynamics_kernel {
+    ($contact:ty) => {
+        $crate::inventory::submit! {
+            $crate::MdKernel::of::<$contact>()
+        }
+    };
+}
+
+crate::molecular_dynamics_kernel!(LinearSpringDashpot);

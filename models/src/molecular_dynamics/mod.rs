@@ -1,0 +1,111 @@
+//! Frictionless soft-disc molecular dynamics (SPEC §3): the configuration
+//! ([`MolecularDynamics`]), the velocity-Verlet integrator ([`MdDynamics`])
+//! and the registry of integrators compiled for a contact law
+//! ([`MdKernel`], [`crate::molecular_dynamics_kernel!`]).
+
+mod integrator;
+mod kernel;
+
+pub use integrator::{MdDynamics, brute_force_accelerations, list_accelerations};
+pub use kernel::MdKernel;
+
+use discflow_core::error::{non_negative, positive};
+use discflow_core::{
+    ContactLaw, Dynamics, FieldError, Model, ModelInfo, PluginInfo, PluginKind, Recycler, Result,
+    World, inventory,
+};
+use serde::{Deserialize, Serialize};
+
+/// Newton's equations without rotation, integrated with velocity Verlet at
+/// step `dt`, under gravity `−m g ŷ`, with a contact law between touching
+/// discs and the mirror-image law against walls and obstacles.
+///
+/// Neighbours come from a Verlet list with a skin, rebuilt when a particle
+/// has moved half the skin (or one was reinjected). `run.warmup`,
+/// `run.measure`, `run.clog_time` and every observer's `every` are in time
+/// units. A contact law registered with [`crate::molecular_dynamics_kernel!`]
+/// (the built-in one is) is inlined into the force loop.
+///
+/// ```toml
+/// [model]
+/// type = "MolecularDynamics"
+/// dt = 0.001
+/// gravity = 1e-4
+/// contact = { type = "LinearSpringDashpot", stiffness = 1.0, damping = 0.5 }
+/// skin = 0.3   # optional
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MolecularDynamics {
+    /// Time step.
+    pub dt: f64,
+    /// Gravitational acceleration `g`.
+    pub gravity: f64,
+    /// The contact law.
+    pub contact: Box<dyn ContactLaw>,
+    /// Verlet-list skin (units of d).
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+}
+
+fn default_skin() -> f64 {
+    0.3
+}
+
+#[typetag::serde]
+impl Model for MolecularDynamics {
+    fn validate(&self) -> Result<(), FieldError> {
+        positive("dt", self.dt)?;
+        non_negative("gravity", self.gravity)?;
+        positive("skin", self.skin)?;
+        self.contact.validate().map_err(|e| e.within("contact"))
+    }
+
+    fn steps(&self, duration: f64) -> Result<u64, String> {
+        let steps = duration / self.dt;
+        let whole = steps.round();
+        if duration.is_finite() && duration >= 0.0 && (steps - whole).abs() <= 1e-6 * whole.max(1.0)
+        {
+            Ok(whole as u64)
+        } else {
+            Err(format!(
+                "molecular dynamics counts time: expected a multiple of dt = {} (>= 0), got {duration}",
+                self.dt
+            ))
+        }
+    }
+
+    fn step_time(&self) -> f64 {
+        self.dt
+    }
+
+    fn info(&self) -> ModelInfo {
+        ModelInfo {
+            time_unit: "time unit",
+            steps: "time steps",
+            work: "particle-steps",
+            inertial: true,
+            time_step: Some("dt"),
+            default_placement: "Lattice",
+            default_reinjection: "ShiftUp",
+        }
+    }
+
+    fn cell_size(&self, max_diameter: f64) -> f64 {
+        max_diameter + self.skin
+    }
+
+    fn build(&self, _world: &World, recycler: Recycler) -> Result<Box<dyn Dynamics>> {
+        Ok(kernel::build(self, recycler))
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Model,
+        name: "MolecularDynamics",
+        summary: "frictionless soft discs: velocity Verlet, gravity, contact law, Verlet list (SPEC §3)",
+        example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin",
+    }
+}
+
