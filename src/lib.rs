@@ -1,8 +1,8 @@
 //! # discflow
 //!
 //! Discs flowing through hoppers: the stochastic Tetris-like model and
-//! (soon) frictionless soft-disc molecular dynamics, with hoppers and
-//! obstacles as boundary plugins and scenario files that compose everything.
+//! frictionless soft-disc molecular dynamics, with hoppers and obstacles as
+//! boundary plugins and scenario files that compose everything.
 //!
 //! This crate is the command-line program ([`cli`]) and a facade over the
 //! workspace:
@@ -11,7 +11,8 @@
 //! - [`models`] — Monte Carlo dynamics, proposals, acceptance rules, placements;
 //! - [`boundaries`] — hopper, obstacles, exits, reinjection;
 //! - [`observers`] — measurements;
-//! - [`scenarios`] — scenario files, the ensemble runner, result files.
+//! - [`scenarios`] — scenario files, the ensemble runner, result files;
+//! - [`figures`] — the figures of a study, and snapshots.
 //!
 //! Run a scenario from Rust:
 //!
@@ -21,6 +22,7 @@
 //! let study = Study::load_file("hopper.toml".as_ref(), &[]).expect("valid scenario");
 //! let opts = RunOptions {
 //!     progress: ProgressMode::Quiet,
+//!     figures: Some(discflow::figures::draw),
 //!     ..RunOptions::new("results/hopper")
 //! };
 //! let summary = runner::run(&study, &opts).expect("run").expect("a whole study has a summary");
@@ -31,6 +33,7 @@ pub mod cli;
 
 pub use discflow_boundaries as boundaries;
 pub use discflow_core as core;
+pub use discflow_figures as figures;
 pub use discflow_models as models;
 pub use discflow_observers as observers;
 pub use discflow_scenarios as scenarios;

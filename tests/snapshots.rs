@@ -8,23 +8,29 @@
 
 use discflow::scenarios::{ProgressMode, RunOptions, Study, runner};
 
-fn run_files(file: &str) -> (String, String) {
+/// Runs `scenarios/<file>` on two threads into a temporary folder.
+fn run_study(file: &str) -> tempfile::TempDir {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/snapshot")
+        .join("scenarios")
         .join(file);
     let study = Study::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
     let out = tempfile::tempdir().unwrap();
     let opts = RunOptions {
-        out: out.path().to_path_buf(),
         threads: Some(2),
         progress: ProgressMode::Quiet,
-        shard: None,
-        fresh: false,
-        check_every: None,
+        ..RunOptions::new(out.path())
     };
     runner::run(&study, &opts).unwrap();
-    let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
-    (read("summary.json"), read("replicas/p0000-r0000.json"))
+    out
+}
+
+fn read(out: &tempfile::TempDir, file: &str) -> String {
+    std::fs::read_to_string(out.path().join(file)).unwrap()
+}
+
+fn run_files(file: &str) -> (String, String) {
+    let out = run_study(&format!("snapshot/{file}"));
+    (read(&out, "summary.json"), read(&out, "replicas/p0000-r0000.json"))
 }
 
 fn summary_of(file: &str) -> String {
@@ -53,23 +59,11 @@ fn small_bidisperse_summary() {
 
 #[test]
 fn small_sweep_summary_and_csv() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/snapshot/small-sweep.toml");
-    let study = Study::load_file(&path, &[]).unwrap_or_else(|e| panic!("{e}"));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        out: out.path().to_path_buf(),
-        threads: Some(2),
-        progress: ProgressMode::Quiet,
-        shard: None,
-        fresh: false,
-        check_every: None,
-    };
-    runner::run(&study, &opts).unwrap();
-    let read = |f: &str| std::fs::read_to_string(out.path().join(f)).unwrap();
-    insta::assert_snapshot!("small_sweep_csv", read("summary.csv"));
+    let out = run_study("snapshot/small-sweep.toml");
+    insta::assert_snapshot!("small_sweep_csv", read(&out, "summary.csv"));
     // the summary without the bulky CCDF arrays (they are checked by the CSV-free tests)
-    let mut summary: serde_json::Value = serde_json::from_str(&read("summary.json")).unwrap();
+    let mut summary: serde_json::Value =
+        serde_json::from_str(&read(&out, "summary.json")).unwrap();
     for p in summary["points"].as_array_mut().unwrap() {
         p.as_object_mut().unwrap().remove("observers");
         for c in p["companions"].as_object_mut().unwrap().values_mut() {

@@ -67,6 +67,14 @@ pub trait Boundary: Debug + Send + Sync + dyn_clone::DynClone {
         None
     }
 
+    /// The surface as primitives to draw (figures, snapshots). Default: the
+    /// [`Boundary::primitives`], or nothing; a boundary without primitives
+    /// returns an approximation (a polyline of segments), or it is not
+    /// drawn.
+    fn outline(&self) -> Vec<Primitive> {
+        self.primitives().unwrap_or_default()
+    }
+
     /// A box holding the whole surface; `None` when unbounded.
     fn bounds(&self) -> Option<Aabb> {
         self.primitives()

@@ -496,6 +496,7 @@ mod tests {
     use crate::geometry::{Primitive, Surface};
     use crate::particles::Particles;
     use crate::scene::Scene;
+    use crate::trigger::Trigger;
     use glam::DVec2;
     use serde::{Deserialize, Serialize};
     use std::sync::Arc;
@@ -536,14 +537,40 @@ mod tests {
         }
     }
 
-    fn run(egress_at: Vec<u64>, measure: u64, clog: u64, stop: bool) -> RunOutcome {
+    /// Counts the calls it gets.
+    #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+    struct Counter {
+        #[serde(skip)]
+        observed: Vec<u64>,
+        #[serde(skip)]
+        events: u64,
+    }
+
+    #[typetag::serde]
+    impl Observer for Counter {
+        fn on_event(&mut self, _event: &Event, _info: &StepInfo) {
+            self.events += 1;
+        }
+        fn observe(&mut self, _world: &World, info: &StepInfo) {
+            self.observed.push(info.step);
+        }
+        fn finish(&mut self, _world: &World, _plan: &RunPlan) -> Result<serde_json::Value> {
+            Ok(serde_json::json!({ "observed": self.observed, "events": self.events }))
+        }
+    }
+
+    fn engine(egress_at: Vec<u64>, observers: Vec<Scheduled>) -> Engine {
         let scene = Scene::new(vec![Box::new(Floor)], 1.0, 1.0, 1.0).unwrap();
         let world = World::new(
             Arc::new(scene),
             Particles::new(vec![1.0], vec![1.0], vec![0]),
         );
         let dynamics = Box::new(Scripted { step: 0, egress_at });
-        let mut engine = Engine::new(world, dynamics, crate::rng::stream(1, 1), Vec::new());
+        Engine::new(world, dynamics, crate::rng::stream(1, 1), observers)
+    }
+
+    fn run(egress_at: Vec<u64>, measure: u64, clog: u64, stop: bool) -> RunOutcome {
+        let mut engine = engine(egress_at, Vec::new());
         let plan = RunPlan {
             warmup: 10,
             measure,
@@ -552,6 +579,38 @@ mod tests {
             stop_when_clogged: stop,
         };
         engine.run(&plan, &mut |_| {}, None).unwrap()
+    }
+
+    #[test]
+    fn triggers_schedule_observe_and_every_observer_sees_every_event() {
+        let scheduled = |trigger| Scheduled {
+            observer: Box::new(Counter::default()),
+            trigger,
+        };
+        let observers = vec![
+            scheduled(Trigger::EVERY_STEP),
+            scheduled(Trigger::every(7)),
+            scheduled(Trigger::NEVER),
+        ];
+        // egress at run steps 12 and 30: measured steps 2 and 20
+        let mut e = engine(vec![12, 30], observers);
+        let plan = RunPlan {
+            warmup: 10,
+            measure: 30,
+            step_time: 1.0,
+            clog_steps: None,
+            stop_when_clogged: false,
+        };
+        let o = e.run(&plan, &mut |_| {}, None).unwrap();
+        let keys: Vec<&str> = o.observers.iter().map(|(k, _)| k.as_str()).collect();
+        assert_eq!(keys, ["Counter", "Counter_2", "Counter_3"]);
+        let observed = |k: usize| o.observers[k].1["observed"].as_array().unwrap().len();
+        assert_eq!(observed(0), 30);
+        assert_eq!(o.observers[1].1["observed"], serde_json::json!([7, 14, 21, 28]));
+        assert_eq!(observed(2), 0);
+        for (_, r) in &o.observers {
+            assert_eq!(r["events"], 2, "events are delivered whatever the trigger");
+        }
     }
 
     #[test]

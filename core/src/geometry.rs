@@ -196,6 +196,17 @@ impl Primitive {
         }
     }
 
+    /// Points along the piece, no further than `step` apart on a curve, to
+    /// draw it (a disc's outline is closed: the first point comes again).
+    pub fn polyline(&self, step: f64) -> Vec<DVec2> {
+        match self {
+            Primitive::Segment(s) => vec![s.a, s.b],
+            Primitive::Disc { centre, radius } => {
+                circle_points(*centre, *radius, 0.0, std::f64::consts::TAU, step)
+            }
+        }
+    }
+
     /// A box holding the piece.
     pub fn bounds(&self) -> Aabb {
         match self {
@@ -215,6 +226,23 @@ impl Primitive {
         // signed: a cell inside a solid disc is as near as can be
         (self.surface(centre).distance - half_diagonal).max(0.0)
     }
+}
+
+/// Points on the circle of `radius` around `centre` from angle `start`
+/// through `sweep` (signed, radians), at most `step` apart (and at least 8
+/// pieces per turn).
+fn circle_points(centre: DVec2, radius: f64, start: f64, sweep: f64, step: f64) -> Vec<DVec2> {
+    let length = (sweep * radius).abs();
+    let pieces = (length / step.max(1e-9))
+        .max(8.0 * sweep.abs() / std::f64::consts::TAU)
+        .ceil()
+        .clamp(1.0, 4096.0) as usize;
+    (0..=pieces)
+        .map(|k| {
+            let a = start + sweep * k as f64 / pieces as f64;
+            centre + radius * DVec2::new(a.cos(), a.sin())
+        })
+        .collect()
 }
 
 /// The nearest surface among several primitives.

@@ -1,14 +1,17 @@
 //! Time lapses between egress events (SPEC §4, paper Figs. 4b, 5b).
 
 use discflow_core::engine::{RunPlan, StepInfo};
+use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
 use discflow_core::{Error, Event, Observer, PluginInfo, PluginKind, Result, World, inventory};
 use serde::{Deserialize, Serialize};
 
 use crate::histogram::{Ccdf, Histogram};
 
-/// The time lapse `Δt` between consecutive egress events, in steps (cycles),
-/// and its complementary distribution `P(Δt >= tau)`. Several particles
-/// leaving in one step are one event.
+/// The time lapse `Δt` between consecutive egress events, in steps (cycles
+/// in Monte Carlo, time steps in MD), and its complementary distribution
+/// `P(Δt >= tau)`. Several particles leaving in one step are one event.
+/// Gives the figure `ccdf-egress-intervals` (log-log, one line per sweep
+/// point) and the table `ccdf-egress-intervals.csv`.
 ///
 /// ```toml
 /// [[observers]]
@@ -108,6 +111,29 @@ impl Observer for EgressIntervals {
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         to_json(self.result(), plan)
+    }
+
+    fn figures(&self) -> Vec<FigureSpec> {
+        vec![FigureSpec {
+            stem: "ccdf-egress-intervals".into(),
+            title: "P(Δt ≥ τ)".into(),
+            x: Axis::log("τ ({steps})"),
+            y: Axis::log("P(Δt ≥ τ)"),
+            plot: Plot::Lines {
+                x: "/ccdf/x".into(),
+                y: "/ccdf/p".into(),
+            },
+        }]
+    }
+
+    fn tables(&self) -> Vec<TableSpec> {
+        vec![TableSpec {
+            stem: "ccdf-egress-intervals".into(),
+            columns: vec![
+                ("tau".into(), "/ccdf/x".into()),
+                ("p".into(), "/ccdf/p".into()),
+            ],
+        }]
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {

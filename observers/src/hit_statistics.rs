@@ -2,6 +2,7 @@
 
 use discflow_core::engine::{RunPlan, StepInfo};
 use discflow_core::error::finite;
+use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
 use discflow_core::{
     FieldError, Observer, ParticleState, PluginInfo, PluginKind, Result, World, inventory,
 };
@@ -12,10 +13,12 @@ use crate::histogram::{Ccdf, Histogram};
 
 /// `|n_hit|` of every particle whose centre is below `below` (default: the
 /// centre height of the first obstacle — the first boundary that is not the
-/// container), sampled after every measured step, and its complementary
-/// distribution `P(|n_hit| >= nu)`. In a system without an obstacle and
+/// container), sampled after every measured step (or every `every`), and
+/// its complementary distribution `P(|n_hit| >= nu)`. In a system without an obstacle and
 /// without `below` (the `[normalize]` reference of a sweep) it records
-/// nothing and says so: `below` is `null` in its result.
+/// nothing and says so: `below` is `null` in its result. Gives the figure
+/// `ccdf-hits` (log-log, one line per sweep point) and the table
+/// `ccdf-hits.csv`.
 ///
 /// ```toml
 /// [[observers]]
@@ -106,6 +109,29 @@ impl Observer for HitStatistics {
             },
             plan,
         )
+    }
+
+    fn figures(&self) -> Vec<FigureSpec> {
+        vec![FigureSpec {
+            stem: "ccdf-hits".into(),
+            title: "P(|n_hit| ≥ ν)".into(),
+            x: Axis::log("ν"),
+            y: Axis::log("P(|n_hit| ≥ ν)"),
+            plot: Plot::Lines {
+                x: "/ccdf/x".into(),
+                y: "/ccdf/p".into(),
+            },
+        }]
+    }
+
+    fn tables(&self) -> Vec<TableSpec> {
+        vec![TableSpec {
+            stem: "ccdf-hits".into(),
+            columns: vec![
+                ("nu".into(), "/ccdf/x".into()),
+                ("p".into(), "/ccdf/p".into()),
+            ],
+        }]
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {

@@ -7,7 +7,9 @@
 //!   ([`ScenarioError`]) and `--set` overrides ([`Override`]);
 //! - [`replica`]: build and run one replica;
 //! - [`runner`]: all replicas in parallel, with progress, into result files;
-//! - [`results`]: the result file types;
+//! - [`results`]: the result file types; [`outputs`]: the summary, its CSV
+//!   and the tables observers declare (figures are drawn by the
+//!   `discflow-figures` crate, which this one does not depend on);
 //! - [`embedded`]: scenarios built into the program.
 //!
 //! Linking this crate links every built-in plugin.
@@ -16,7 +18,6 @@ pub mod embedded;
 pub mod load;
 pub mod merge;
 pub mod outputs;
-pub mod plot;
 pub mod replica;
 pub mod results;
 pub mod runner;

@@ -1,10 +1,10 @@
 //! Combining the output folders of a sharded study into one, byte for byte
-//! what a single machine writes; and redrawing a finished folder's figures.
+//! what a single machine writes.
 
 use std::path::{Path, PathBuf};
 
 use crate::results::{self, ReplicaResult, Results, Summary};
-use crate::runner::{self, RunError, RunRecord, output_error};
+use crate::runner::{self, DrawFigures, RunError, RunRecord, output_error};
 use crate::source::Override;
 use crate::study::Study;
 
@@ -34,8 +34,13 @@ pub fn study_of(dir: &Path) -> Result<(RunRecord, String, Study), RunError> {
 }
 
 /// Merges shard folders `dirs` into `out`: checks they hold the same study
-/// and together every replica, then writes what an unsharded run writes.
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Summary, RunError> {
+/// and together every replica, then writes what an unsharded run writes
+/// (the figures with `figures`).
+pub fn merge(
+    dirs: &[PathBuf],
+    out: &Path,
+    figures: Option<DrawFigures>,
+) -> Result<Summary, RunError> {
     let Some(first) = dirs.first() else {
         return Err(RunError::Merge("no folders to merge".into()));
     };
@@ -108,22 +113,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Summary, RunError> {
     };
     write("run.json", &results::to_json(&whole))?;
     let summary = results::summarise(&study, &results);
-    crate::outputs::write(&study, &summary, &results, out)?;
-    Ok(summary)
-}
-
-/// Redraws the figures of a finished output folder from its `summary.json`.
-pub fn replot(dir: &Path) -> Result<Summary, RunError> {
-    let (_, _, study) = study_of(dir)?;
-    let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        RunError::Merge(format!(
-            "{}: {e} (is the run finished? a shard folder needs `discflow merge` first)",
-            path.display()
-        ))
-    })?;
-    let summary: Summary = serde_json::from_str(&text)
-        .map_err(|e| RunError::Merge(format!("{}: {e}", path.display())))?;
-    crate::plot::figures(&study, &summary, dir)?;
+    crate::outputs::write(&study, &summary, out)?;
+    if let Some(draw) = figures {
+        draw(&study, &summary, out)?;
+    }
     Ok(summary)
 }

@@ -1,28 +1,106 @@
-//! Everything a finished study writes besides the replica files:
-//! `summary.json`, `summary.csv` and the figures. Shared by `run`, `merge`
-//! and `plot`, so that they write the same bytes.
+//! Everything a finished study writes besides the replica files and the
+//! figures: `summary.json`, `summary.csv` and the tables its observers
+//! declare ([`discflow_core::Observer::tables`]). Shared by `run` and
+//! `merge`, so that they write the same bytes.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use crate::results::{self, MeanErr, Results, Summary};
+use discflow_core::observer;
+use discflow_core::outputs::TableSpec;
+
+use crate::results::{self, MeanErr, Summary};
 use crate::runner::{RunError, output_error};
 use crate::study::Study;
 
-/// Writes `summary.json`, `summary.csv` and the figures into `out`.
-pub fn write(
-    study: &Study,
-    summary: &Summary,
-    results: &Results,
-    out: &Path,
-) -> Result<(), RunError> {
-    let _ = results;
-    let json = out.join("summary.json");
-    results::write_atomic(&json, results::to_json(summary).as_bytes())
-        .map_err(|e| output_error(&json, e))?;
-    let csv_path = out.join("summary.csv");
-    let csv = summary_csv(study, summary).map_err(|e| output_error(&csv_path, e))?;
-    results::write_atomic(&csv_path, csv.as_bytes()).map_err(|e| output_error(&csv_path, e))?;
-    crate::plot::figures(study, summary, out)
+/// Writes `summary.json`, `summary.csv` and every declared table into
+/// `out`; returns the tables' files.
+pub fn write(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>, RunError> {
+    let put = |name: &str, text: &str| {
+        let path = out.join(name);
+        results::write_atomic(&path, text.as_bytes()).map_err(|e| output_error(&path, e))?;
+        Ok(path)
+    };
+    put("summary.json", &results::to_json(summary))?;
+    let csv = summary_csv(study, summary).map_err(|e| output_error(&out.join("summary.csv"), e))?;
+    put("summary.csv", &csv)?;
+    let mut files = Vec::new();
+    for (stem, table) in tables(study, summary) {
+        let name = format!("{stem}.csv");
+        let csv = table.map_err(|e| output_error(&out.join(&name), e))?;
+        files.push(put(&name, &csv)?);
+    }
+    Ok(files)
+}
+
+/// Every table the study's observers declare: file stem and CSV text.
+pub fn tables(study: &Study, summary: &Summary) -> Vec<(String, Result<String, csv::Error>)> {
+    let configured = &study.runs[0].loaded.scenario.observers;
+    let keys = observer::keys(configured.iter().map(|o| o.typetag_name()));
+    let mut out = Vec::new();
+    for (o, key) in configured.iter().zip(&keys) {
+        let suffix = &key[o.typetag_name().len()..];
+        for spec in o.tables() {
+            out.push((
+                format!("{}{suffix}", spec.stem),
+                table_csv(summary, key, &spec),
+            ));
+        }
+    }
+    out
+}
+
+/// The parameter columns of a summary: every overridden or swept path, in
+/// the order the points first name them.
+fn param_columns(summary: &Summary) -> Vec<String> {
+    let mut columns: Vec<String> = Vec::new();
+    for p in &summary.points {
+        for k in p.params.keys() {
+            if !columns.contains(k) {
+                columns.push(k.clone());
+            }
+        }
+    }
+    columns
+}
+
+/// One declared table: for each point, one row per entry of its array
+/// columns (a number column repeated on each), after the point's
+/// parameters. A point without this observer's results has no rows.
+fn table_csv(summary: &Summary, key: &str, spec: &TableSpec) -> Result<String, csv::Error> {
+    let params = param_columns(summary);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = params.clone();
+    header.extend(spec.columns.iter().map(|(name, _)| name.clone()));
+    w.write_record(&header)?;
+    for p in &summary.points {
+        let Some(result) = p.observers.get(key) else {
+            continue;
+        };
+        let columns: Vec<Vec<String>> = spec
+            .columns
+            .iter()
+            .map(|(_, pointer)| match result.pointer(pointer) {
+                Some(serde_json::Value::Array(items)) => {
+                    items.iter().map(|v| cell_json(Some(v))).collect()
+                }
+                other => vec![cell_json(other)],
+            })
+            .collect();
+        let rows = columns.iter().map(Vec::len).max().unwrap_or(0);
+        let fixed: Vec<String> = params.iter().map(|c| cell_json(p.params.get(c))).collect();
+        for r in 0..rows {
+            let mut row = fixed.clone();
+            row.extend(columns.iter().map(|c| match c.len() {
+                1 => c[0].clone(),
+                _ => c.get(r).cloned().unwrap_or_default(),
+            }));
+            w.write_record(&row)?;
+        }
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
 fn cell_f64(v: Option<f64>) -> String {
@@ -40,14 +118,7 @@ pub fn cell_json(v: Option<&serde_json::Value>) -> String {
 
 /// One row per point: the parameters as columns, then the flow rates.
 pub fn summary_csv(study: &Study, summary: &Summary) -> Result<String, csv::Error> {
-    let mut columns: Vec<String> = Vec::new();
-    for p in &summary.points {
-        for k in p.params.keys() {
-            if !columns.contains(k) {
-                columns.push(k.clone());
-            }
-        }
-    }
+    let columns = param_columns(summary);
     let normalized = study.normalize.is_some();
     let mut header = columns.clone();
     header.extend(["runs", "clogged", "flow_rate", "flow_rate_stderr"].map(String::from));

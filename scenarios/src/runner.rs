@@ -72,7 +72,14 @@ pub struct RunOptions {
     pub fresh: bool,
     /// Check the invariants every this many steps (`--check K`).
     pub check_every: Option<u64>,
+    /// Draws the figures of a whole study once it is summarised
+    /// (`discflow_figures::draw`); `None`: results and tables only.
+    pub figures: Option<DrawFigures>,
 }
+
+/// Draws a finished study's figures into an output folder and returns the
+/// files written; the `discflow-figures` crate's `draw` is one.
+pub type DrawFigures = fn(&Study, &Summary, &Path) -> Result<Vec<PathBuf>, RunError>;
 
 impl RunOptions {
     /// Options for `out` with everything else at its default.
@@ -84,6 +91,7 @@ impl RunOptions {
             shard: None,
             fresh: false,
             check_every: None,
+            figures: None,
         }
     }
 }
@@ -188,7 +196,8 @@ fn register_stop_flag() -> Arc<AtomicBool> {
     flag
 }
 
-pub(crate) fn output_error(path: &Path, e: impl std::fmt::Display) -> RunError {
+/// The error of a file in the output folder that cannot be written.
+pub fn output_error(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Output {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -342,7 +351,8 @@ pub fn document_toml(study: &Study) -> String {
 
 /// Runs the study's tasks (those of `opts.shard`) and writes the replica
 /// files, `scenario.toml`, `run.json` and — for a whole study — the
-/// summary, CSV and figures into `opts.out`. Returns the summary for a whole
+/// summary, its CSV, the observers' tables and (with `opts.figures`) the
+/// figures into `opts.out`. Returns the summary for a whole
 /// study, `None` for a shard.
 ///
 /// A folder that already holds this run's results (same scenario hash,
@@ -372,7 +382,10 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<Option<Summary>, RunError
         return Ok(None);
     }
     let summary = results::summarise(study, &results);
-    crate::outputs::write(study, &summary, &results, &opts.out)?;
+    crate::outputs::write(study, &summary, &opts.out)?;
+    if let Some(draw) = opts.figures {
+        draw(study, &summary, &opts.out)?;
+    }
     Ok(Some(summary))
 }
 

@@ -22,19 +22,19 @@ pub(super) fn merge(args: MergeArgs) -> Result<(), Failure> {
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
-    let summary = merge::merge(&args.dirs, &out).map_err(Failure::input)?;
+    let summary =
+        merge::merge(&args.dirs, &out, Some(discflow_figures::draw)).map_err(Failure::input)?;
     super::run::print_summary(&study, &summary);
     println!("results: {}", out.join("summary.json").display());
     Ok(())
 }
 
 pub(super) fn plot(dir: &Path) -> Result<(), Failure> {
-    merge::replot(dir).map_err(Failure::input)?;
-    let mut figures: Vec<String> = std::fs::read_dir(dir)
-        .map_err(|e| Failure::input(format!("{}: {e}", dir.display())))?
-        .filter_map(|e| e.ok())
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".png") || n.ends_with(".svg"))
+    let (_, files) = discflow_figures::redraw(dir).map_err(Failure::input)?;
+    let mut figures: Vec<String> = files
+        .iter()
+        .filter_map(|f| f.file_name())
+        .map(|n| n.to_string_lossy().into_owned())
         .collect();
     figures.sort();
     println!("figures in {}: {}", dir.display(), figures.join(", "));

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 use discflow_core::rng::run_seed;
-use discflow_scenarios::{plot, replica};
+use discflow_figures as plot;
+use discflow_scenarios::replica;
 
 use super::{Failure, ScenarioArgs};
 

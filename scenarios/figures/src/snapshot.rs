@@ -1,0 +1,263 @@
+//! Snapshots of a system (paper Fig. 1b): its boundaries and its discs.
+
+use std::path::{Path, PathBuf};
+
+use discflow_core::{DVec2, ParticleState, Primitive, World};
+use discflow_scenarios::RunError;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::full_palette;
+
+use crate::canvas::{DrawResult, FONT, Figure, both};
+
+/// The colour of a disc with counters `n_no_hit >= 0`, `n_hit <= 0`: red
+/// for a run of accepted moves, blue for a run of rejections, on a linear
+/// scale saturating at `scale`.
+fn streak_colour(n_no_hit: i64, n_hit: i64, scale: f64) -> RGBColor {
+    let s = if n_no_hit > 0 {
+        n_no_hit as f64
+    } else {
+        n_hit as f64
+    };
+    let t = (s.abs() / scale).min(1.0);
+    let mix = |a: u8, b: u8| (a as f64 + (b as f64 - a as f64) * t).round() as u8;
+    let grey = (225u8, 225u8, 225u8);
+    if s >= 0.0 {
+        RGBColor(mix(grey.0, 200), mix(grey.1, 20), mix(grey.2, 20))
+    } else {
+        RGBColor(mix(grey.0, 20), mix(grey.1, 60), mix(grey.2, 200))
+    }
+}
+
+/// What the discs' colours show in a snapshot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Colouring {
+    /// The Tetris counters: red for `n_no_hit`, blue for `n_hit`.
+    Streak,
+    /// The speed (molecular dynamics).
+    Speed,
+}
+
+/// Draws a snapshot of `world` (paper Fig. 1b) into `<stem>.png` and
+/// `.svg`: every boundary's outline ([`discflow_core::Boundary::outline`])
+/// and every disc, coloured by its counters or its speed. Returns the files.
+pub fn snapshot(
+    world: &World,
+    title: &str,
+    colouring: Colouring,
+    dir: &Path,
+    stem: &str,
+) -> Result<Vec<PathBuf>, RunError> {
+    let scene = world.scene();
+    let p = world.particles();
+    let mut lo = scene.area().min;
+    let mut hi = scene.area().max;
+    if let Some(c) = scene.container() {
+        lo = DVec2::new(c.region.min.x - 1.0, c.region.min.y - 2.0);
+        hi = DVec2::new(c.region.max.x + 1.0, c.region.max.y + 2.0);
+    }
+    let magnitude = |i: usize| match colouring {
+        Colouring::Streak => p.streak[i].abs() as f64,
+        Colouring::Speed => p.velocity[i].length(),
+    };
+    let mut streaks: Vec<f64> = (0..p.len())
+        .filter(|&i| p.state[i] == ParticleState::Active)
+        .map(magnitude)
+        .collect();
+    streaks.sort_by(f64::total_cmp);
+    let floor = if colouring == Colouring::Streak {
+        1.0
+    } else {
+        1e-12
+    };
+    let scale = streaks
+        .get(streaks.len() * 95 / 100)
+        .copied()
+        .unwrap_or(1.0)
+        .max(floor);
+    let plot_px = 760u32;
+    let aspect = (hi.y - lo.y) / (hi.x - lo.x);
+    let size = (plot_px + 190, (plot_px as f64 * aspect) as u32 + 90);
+    let fig = SnapshotFigure {
+        world,
+        title,
+        colouring,
+        lo,
+        hi,
+        scale,
+        plot_px,
+    };
+    both(dir, stem, size, &fig)
+}
+
+struct SnapshotFigure<'a> {
+    world: &'a World,
+    title: &'a str,
+    colouring: Colouring,
+    lo: DVec2,
+    hi: DVec2,
+    scale: f64,
+    plot_px: u32,
+}
+
+impl Figure for SnapshotFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
+        let SnapshotFigure {
+            world,
+            title,
+            colouring,
+            lo,
+            hi,
+            scale,
+            plot_px,
+        } = *self;
+        let scene = world.scene();
+        let p = world.particles();
+        // discs outside the frame (MD discs in flight above the top) are
+        // counted in the title, not drawn squashed onto its edge
+        let inside = |x: DVec2| x.cmpge(lo).all() && x.cmple(hi).all();
+        let outside = (0..p.len())
+            .filter(|&i| p.state[i] == ParticleState::Active && !inside(p.position[i]))
+            .count();
+        let title = if outside > 0 {
+            let discs = if outside == 1 { "disc" } else { "discs" };
+            format!("{title} ({outside} {discs} outside the frame)")
+        } else {
+            title.to_string()
+        };
+        let (left, right) = root.split_horizontally(plot_px + 60);
+        let mut chart = ChartBuilder::on(&left)
+            .caption(&title, (FONT, 20))
+            .margin(10)
+            .x_label_area_size(30)
+            .y_label_area_size(40)
+            .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let (px, _) = chart.plotting_area().get_pixel_range();
+        let per_unit = (px.end - px.start) as f64 / (hi.x - lo.x);
+        let radius = |r: f64| ((r * per_unit).round() as i32).max(1);
+        let wall = full_palette::GREEN_700.stroke_width(3);
+        for shape in scene.boundaries().iter().flat_map(|b| b.outline()) {
+            match shape {
+                Primitive::Disc { centre, radius: r } => chart
+                    .draw_series(std::iter::once(Circle::new(
+                        (centre.x, centre.y),
+                        radius(r),
+                        wall,
+                    )))
+                    .map(|_| ()),
+                other => chart
+                    .draw_series(LineSeries::new(
+                        other.polyline(per_unit.recip()).into_iter().map(|q| (q.x, q.y)),
+                        wall,
+                    ))
+                    .map(|_| ()),
+            }
+            .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(
+                (0..p.len())
+                    .filter(|&i| p.state[i] == ParticleState::Active && inside(p.position[i]))
+                    .map(|i| {
+                        let c = match colouring {
+                            Colouring::Streak => streak_colour(p.n_no_hit(i), p.n_hit(i), scale),
+                            // speeds on the red half of the same scale
+                            Colouring::Speed => speed_colour(p.velocity[i].length(), scale),
+                        };
+                        Circle::new(
+                            (p.position[i].x, p.position[i].y),
+                            radius(p.radius[i]),
+                            c.filled(),
+                        )
+                    }),
+            )
+            .map_err(|e| e.to_string())?;
+        colour_bar(&right, scale, colouring)
+    }
+}
+
+fn speed_colour(speed: f64, scale: f64) -> RGBColor {
+    streak_colour((1000.0 * speed / scale).round() as i64, 0, 1000.0)
+}
+
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scale: f64,
+    colouring: Colouring,
+) -> DrawResult {
+    if colouring == Colouring::Speed {
+        return speed_bar(area, scale);
+    }
+    let (w, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let x = 20i32;
+    let steps = 100;
+    for k in 0..steps {
+        let t = k as f64 / (steps - 1) as f64; // 0 at the bottom (-scale) to 1 at the top (+scale)
+        let s = (2.0 * t - 1.0) * scale;
+        let c = if s >= 0.0 {
+            streak_colour(s.round() as i64, 0, scale)
+        } else {
+            streak_colour(0, s.round() as i64, scale)
+        };
+        let y = bottom - ((bottom - top) as f64 * t) as i32;
+        let step = (bottom - top) / steps + 1;
+        area.draw(&Rectangle::new([(x, y - step), (x + 24, y)], c.filled()))
+            .map_err(|e| e.to_string())?;
+    }
+    let style = (FONT, 14).into_font().color(&BLACK);
+    let label = |v: f64| format!("{v:.0}");
+    area.draw(&Text::new(
+        format!("n_no_hit {}", label(scale)),
+        (x, top - 28),
+        style.clone(),
+    ))
+    .map_err(|e| e.to_string())?;
+    area.draw(&Text::new(
+        "0".to_string(),
+        (x + 30, (top + bottom) / 2 - 7),
+        style.clone(),
+    ))
+    .map_err(|e| e.to_string())?;
+    area.draw(&Text::new(
+        format!("n_hit -{}", label(scale)),
+        (x, bottom + 12),
+        style,
+    ))
+    .map_err(|e| e.to_string())?;
+    let _ = w;
+    Ok(())
+}
+
+fn speed_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> DrawResult {
+    let (_, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let x = 20i32;
+    let steps = 100;
+    for k in 0..steps {
+        let t = k as f64 / (steps - 1) as f64;
+        let y = bottom - ((bottom - top) as f64 * t) as i32;
+        let step = (bottom - top) / steps + 1;
+        let c = speed_colour(t * scale, scale);
+        area.draw(&Rectangle::new([(x, y - step), (x + 24, y)], c.filled()))
+            .map_err(|e| e.to_string())?;
+    }
+    let style = (FONT, 14).into_font().color(&BLACK);
+    area.draw(&Text::new(
+        format!("speed {scale:.3}"),
+        (x, top - 28),
+        style.clone(),
+    ))
+    .map_err(|e| e.to_string())?;
+    area.draw(&Text::new("0".to_string(), (x, bottom + 12), style))
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
