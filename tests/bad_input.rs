@@ -88,6 +88,7 @@ fn every_good_file_loads_and_places() {
     all.extend(files("scenarios/snapshot"));
     all.extend(files("scenarios/bench"));
     all.extend(files("scenarios/paper"));
+    all.extend(files("scenarios/examples"));
     for path in all {
         let (result, _) = outcome(&path);
         if let Err(e) = result {

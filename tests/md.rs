@@ -202,3 +202,43 @@ fn a_blow_up_stops_with_an_error_naming_dt() {
         "{err}"
     );
 }
+
+#[test]
+fn md_in_a_funnel_with_curved_shoulders_conserves_n_and_its_wall_forces_match() {
+    // The funnel example with soft discs: walls of segments and arcs, guard
+    // walls above the top, stronger gravity so that it drains quickly.
+    let text = include_str!("../scenarios/examples/funnel-neck.toml");
+    let sets = [
+        "model={type=\"MolecularDynamics\", dt=0.01, gravity=1e-3, contact={type=\"LinearSpringDashpot\", damping=0.5}}",
+        "boundaries.0.guard=inf",
+    ];
+    let overrides: Vec<scenarios::Override> = sets
+        .iter()
+        .map(|s| scenarios::Override::parse(s).unwrap())
+        .collect();
+    let loaded =
+        scenarios::load_text("funnel.toml", text, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let mut e = replica::engine(&loaded, 3).unwrap();
+    let mut egress = 0;
+    for _ in 0..30_000 {
+        egress += e
+            .step_once()
+            .unwrap()
+            .iter()
+            .filter(|x| matches!(x, Event::Egress { .. }))
+            .count();
+    }
+    let p = e.world.particles();
+    assert!(egress > 20, "{egress} egress");
+    assert_eq!(p.active_count(), 300);
+    for x in &p.position {
+        assert!(x.x.abs() < 20.5 && x.y > -1.0, "escaped to {x}");
+    }
+    let md: MolecularDynamics = registry::rebuild(&*loaded.scenario.model).unwrap();
+    let mut world = e.world.clone();
+    let fast = list_accelerations(&mut world, &md);
+    let brute = brute_force_accelerations(&world, md.contact.as_ref(), md.gravity);
+    for (i, (a, b)) in fast.iter().zip(&brute).enumerate() {
+        assert!((*a - *b).length() < 1e-12, "particle {i}: {a} vs {b}");
+    }
+}

@@ -31,14 +31,22 @@ fn two_observers_of_one_type_are_both_combined_with_their_own_files() {
     assert_eq!(combined["HitStatistics_2"]["below"], 20.0);
     let low = combined["HitStatistics"]["samples"].as_u64().unwrap();
     let high = combined["HitStatistics_2"]["samples"].as_u64().unwrap();
-    assert!(low > 0 && high > low, "samples below 6: {low}, below 20: {high}");
+    assert!(
+        low > 0 && high > low,
+        "samples below 6: {low}, below 20: {high}"
+    );
     // each replica file holds both, under the same keys
     let replica: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.path().join("replicas/p0000-r0000.json")).unwrap(),
     )
     .unwrap();
     assert_eq!(replica["observers"]["HitStatistics_2"]["below"], 20.0);
-    for file in ["ccdf-hits.csv", "ccdf-hits_2.csv", "ccdf-hits.png", "ccdf-hits_2.svg"] {
+    for file in [
+        "ccdf-hits.csv",
+        "ccdf-hits_2.csv",
+        "ccdf-hits.png",
+        "ccdf-hits_2.svg",
+    ] {
         assert!(out.path().join(file).exists(), "{file} missing");
     }
     let table = std::fs::read_to_string(out.path().join("ccdf-hits_2.csv")).unwrap();

@@ -92,6 +92,24 @@ fn flat_obstacle_and_bidisperse_never_overlap() {
     assert!(run_and_check(&bi, 2000, 500) > 0);
 }
 
+/// The shipped example geometries: walls of segments and arcs, obstacles
+/// as lists of discs.
+const EXAMPLES: [&str; 4] = [
+    include_str!("../scenarios/examples/silo.toml"),
+    include_str!("../scenarios/examples/asymmetric-hopper.toml"),
+    include_str!("../scenarios/examples/two-obstacles.toml"),
+    include_str!("../scenarios/examples/funnel-neck.toml"),
+];
+
+#[test]
+fn example_geometries_never_overlap_and_drain() {
+    for text in EXAMPLES {
+        let loaded = load(text, &[]);
+        let egress = run_and_check(&loaded, 3000, 500);
+        assert!(egress > 20, "{}: {egress} left", loaded.scenario.name);
+    }
+}
+
 #[test]
 fn cut_hopper_exits_below_the_cut() {
     let loaded = load(include_str!("good/cut-hopper.toml"), &[]);
@@ -270,7 +288,10 @@ fn cell_lists_agree_with_brute_force_boundaries() {
         PAPER,
         include_str!("good/cut-hopper.toml"),
         include_str!("good/flat-obstacle.toml"),
-    ] {
+    ]
+    .into_iter()
+    .chain(EXAMPLES)
+    {
         let loaded = load(text, &[]);
         let scene = &loaded.scene;
         let area = scene.area();

@@ -30,7 +30,10 @@ fn read(out: &tempfile::TempDir, file: &str) -> String {
 
 fn run_files(file: &str) -> (String, String) {
     let out = run_study(&format!("snapshot/{file}"));
-    (read(&out, "summary.json"), read(&out, "replicas/p0000-r0000.json"))
+    (
+        read(&out, "summary.json"),
+        read(&out, "replicas/p0000-r0000.json"),
+    )
 }
 
 fn summary_of(file: &str) -> String {
@@ -62,8 +65,7 @@ fn small_sweep_summary_and_csv() {
     let out = run_study("snapshot/small-sweep.toml");
     insta::assert_snapshot!("small_sweep_csv", read(&out, "summary.csv"));
     // the summary without the bulky CCDF arrays (they are checked by the CSV-free tests)
-    let mut summary: serde_json::Value =
-        serde_json::from_str(&read(&out, "summary.json")).unwrap();
+    let mut summary: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
     for p in summary["points"].as_array_mut().unwrap() {
         p.as_object_mut().unwrap().remove("observers");
         for c in p["companions"].as_object_mut().unwrap().values_mut() {
@@ -74,4 +76,36 @@ fn small_sweep_summary_and_csv() {
         "small_sweep_summary",
         serde_json::to_string_pretty(&summary).unwrap()
     );
+}
+
+// The example geometries of `scenarios/examples/`: walls of segments and
+// arcs, obstacles given as lists of discs, the hopper by its orifice.
+
+#[test]
+fn example_silo_summary() {
+    insta::assert_snapshot!(read(&run_study("examples/silo.toml"), "summary.json"));
+}
+
+#[test]
+fn example_asymmetric_hopper_summary() {
+    insta::assert_snapshot!(read(
+        &run_study("examples/asymmetric-hopper.toml"),
+        "summary.json"
+    ));
+}
+
+#[test]
+fn example_two_obstacles_summary() {
+    insta::assert_snapshot!(read(
+        &run_study("examples/two-obstacles.toml"),
+        "summary.json"
+    ));
+}
+
+#[test]
+fn example_funnel_neck_summary() {
+    insta::assert_snapshot!(read(
+        &run_study("examples/funnel-neck.toml"),
+        "summary.json"
+    ));
 }

@@ -2,7 +2,12 @@
 //!
 //! Fixed geometry and what happens at its edges (SPEC §1):
 //!
-//! - [`Hopper`]: the symmetric hopper, optionally cut at a height (`J_i`);
+//! - [`Vessel`]: a container of any outline, its side walls paths of
+//!   segments and arcs (silos, asymmetric hoppers, funnels with a neck);
+//! - [`Hopper`]: the paper's symmetric hopper, a shorthand for a vessel,
+//!   optionally cut at a height (`J_i`);
+//! - [`Wall`]: a thin wall along a path of segments and arcs;
+//! - [`Obstacle`]: fixed obstacles of any number of discs and walls;
 //! - [`DiscObstacle`]: one fixed disc (the paper's round obstacle);
 //! - [`FlatObstacle`]: three fixed discs side by side;
 //! - [`Lid`]: a damped horizontal wall (MD `J_i` runs);
@@ -16,9 +21,12 @@ pub mod disc_obstacle;
 pub mod flat_obstacle;
 pub mod hopper;
 pub mod lid;
+pub mod obstacle;
 pub mod periodic_box;
 pub mod shift_up;
 pub mod top_window;
+pub mod vessel;
+pub mod wall;
 pub mod walled_box;
 
 pub use lid::Lid;
@@ -30,7 +38,10 @@ pub use below_line::BelowLine;
 pub use disc_obstacle::DiscObstacle;
 pub use flat_obstacle::FlatObstacle;
 pub use hopper::Hopper;
+pub use obstacle::{FixedDisc, Obstacle};
 pub use top_window::TopWindow;
+pub use vessel::Vessel;
+pub use wall::Wall;
 
 use discflow_core::{Boundary, Container, DVec2, FieldError, Primitive};
 
@@ -85,4 +96,26 @@ pub(crate) fn check_obstacle_fit(
 /// The nearest of several primitives, as a surface.
 pub(crate) fn nearest(prims: &[Primitive], p: DVec2) -> discflow_core::Surface {
     discflow_core::geometry::nearest_surface(prims, p)
+}
+
+/// Checks that every point of a wall's path lies inside the container;
+/// `field` names the path.
+pub(crate) fn check_path_inside(
+    path: &discflow_core::geometry::Path,
+    field: &str,
+    container: Option<(&Container, &dyn Boundary)>,
+) -> Result<(), FieldError> {
+    let Some((_, walls)) = container else {
+        return Ok(());
+    };
+    match path.points(0.5).into_iter().find(|p| !walls.contains(*p)) {
+        None => Ok(()),
+        Some(p) => Err(FieldError::new(
+            field,
+            format!(
+                "the wall passes through ({:.3}, {:.3}), outside the container",
+                p.x, p.y
+            ),
+        )),
+    }
 }

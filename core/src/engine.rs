@@ -606,7 +606,10 @@ mod tests {
         assert_eq!(keys, ["Counter", "Counter_2", "Counter_3"]);
         let observed = |k: usize| o.observers[k].1["observed"].as_array().unwrap().len();
         assert_eq!(observed(0), 30);
-        assert_eq!(o.observers[1].1["observed"], serde_json::json!([7, 14, 21, 28]));
+        assert_eq!(
+            o.observers[1].1["observed"],
+            serde_json::json!([7, 14, 21, 28])
+        );
         assert_eq!(observed(2), 0);
         for (_, r) in &o.observers {
             assert_eq!(r["events"], 2, "events are delivered whatever the trigger");
@@ -623,10 +626,7 @@ mod tests {
             "warm-up egress is not counted; two in one step count twice"
         );
         assert_eq!(o.longest_gap, 54);
-        assert!(
-            !o.clogged,
-            "a stretch of exactly clog_time is not clogged"
-        );
+        assert!(!o.clogged, "a stretch of exactly clog_time is not clogged");
         assert!(run(vec![15, 50, 105], 100, 53, false).clogged);
         // a stretch touching the end of the window counts
         let tail = run(vec![15], 100, 60, false);

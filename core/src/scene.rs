@@ -11,7 +11,7 @@ use glam::DVec2;
 
 use crate::boundary::{Boundary, Container};
 use crate::error::FieldError;
-use crate::geometry::{Aabb, Primitive, Surface};
+use crate::geometry::{Aabb, Foot, Primitive, Surface};
 use crate::grid::GridLayout;
 
 /// The shape of one piece of a boundary surface.
@@ -25,13 +25,31 @@ pub enum Shape {
 }
 
 /// One piece of a boundary surface, with its boundary's contact damping
-/// factor (molecular dynamics; 1 for walls, 50 for the paper's lid).
+/// factor (molecular dynamics; 1 for walls, 50 for the paper's lid), and
+/// its joints with the pieces before and after it on the same path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Piece {
     /// Its shape.
     pub shape: Shape,
     /// Multiplies the contact law's damping.
     pub damping: f64,
+    /// Whether its start is the end of the piece before it on one path
+    /// (that piece owns the joint).
+    joined_before: bool,
+    /// The piece (index in [`Scene::pieces`]) that continues its path from
+    /// its end, if any.
+    next: Option<u32>,
+}
+
+impl Piece {
+    fn new(shape: Shape, damping: f64) -> Self {
+        Self {
+            shape,
+            damping,
+            joined_before: false,
+            next: None,
+        }
+    }
 }
 
 /// Boundaries plus the grid layout they were compiled for.
@@ -186,6 +204,58 @@ impl Scene {
         }
     }
 
+    /// Calls `f` with the surface and the damping factor of every piece a
+    /// disc of radius `r` at `p` touches (closer than `r`): the contacts of
+    /// the mirror-image law (molecular dynamics). Each face the disc touches
+    /// counts; the joint of two consecutive pieces of one path counts once,
+    /// and not at all when the disc touches a face beside it, so a disc
+    /// sliding over a joint feels one wall, as on a single piece.
+    #[inline]
+    pub fn contacts(&self, p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
+        for piece in self.pieces_near(p) {
+            if let Some(s) = self.touch(piece, p, r) {
+                f(s, piece.damping);
+            }
+        }
+    }
+
+    /// [`Scene::contacts`] over every piece, without the cell lists (for
+    /// tests).
+    pub fn contacts_brute(&self, p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
+        for piece in &self.all {
+            if let Some(s) = self.touch(piece, p, r) {
+                f(s, piece.damping);
+            }
+        }
+    }
+
+    /// The contact of a disc of radius `r` at `p` with `piece`, if it
+    /// counts (see [`Scene::contacts`]).
+    #[inline(always)]
+    fn touch(&self, piece: &Piece, p: DVec2, r: f64) -> Option<Surface> {
+        let (s, foot) = match &piece.shape {
+            Shape::Primitive(prim) => prim.contact(p),
+            Shape::Custom(b) => (self.boundaries[*b as usize].surface(p), Foot::Inside),
+        };
+        if s.distance.is_nan() || s.distance >= r {
+            return None;
+        }
+        match (foot, piece.next) {
+            (Foot::Start, _) if piece.joined_before => None,
+            (Foot::End, Some(next)) => {
+                let beside = match &self.all[next as usize].shape {
+                    Shape::Primitive(prim) => {
+                        let (t, foot) = prim.contact(p);
+                        foot == Foot::Inside && t.distance < r
+                    }
+                    Shape::Custom(_) => false,
+                };
+                (!beside).then_some(s)
+            }
+            _ => Some(s),
+        }
+    }
+
     /// Whether a disc of radius `r` at `p` overlaps one of `pieces`.
     #[inline(always)]
     pub fn pieces_overlap(&self, pieces: &[Piece], p: DVec2, r: f64) -> bool {
@@ -313,17 +383,53 @@ fn pieces(boundaries: &[Box<dyn Boundary>]) -> Vec<Piece> {
     for (i, b) in boundaries.iter().enumerate() {
         let damping = b.damping();
         match b.primitives() {
-            Some(prims) => all.extend(prims.into_iter().map(|p| Piece {
-                shape: Shape::Primitive(p),
-                damping,
-            })),
-            None => all.push(Piece {
-                shape: Shape::Custom(i as u32),
-                damping,
-            }),
+            Some(prims) => {
+                let first = all.len();
+                all.extend(
+                    prims
+                        .into_iter()
+                        .map(|p| Piece::new(Shape::Primitive(p), damping)),
+                );
+                join_paths(&mut all[first..], first);
+            }
+            None => all.push(Piece::new(Shape::Custom(i as u32), damping)),
         }
     }
     all
+}
+
+/// Links the joints of one boundary's pieces (the first at index `base`):
+/// consecutive pieces where one ends where the next starts form a path, and
+/// a path whose last piece ends at its start is closed.
+fn join_paths(pieces: &mut [Piece], base: usize) {
+    let ends = |p: &Piece| match &p.shape {
+        Shape::Primitive(prim) => prim.path_ends(),
+        Shape::Custom(_) => None,
+    };
+    let meet = |a: DVec2, b: DVec2| (a - b).length() <= 1e-9 * (1.0 + a.length());
+    let mut run = 0;
+    for k in 0..pieces.len() {
+        let this = ends(&pieces[k]);
+        let next = pieces.get(k + 1).and_then(ends);
+        match (this, next) {
+            (Some((_, end)), Some((start, _))) if meet(end, start) => {
+                pieces[k].next = Some((base + k + 1) as u32);
+                pieces[k + 1].joined_before = true;
+            }
+            _ => {
+                // the path [run, k] ends here: closed if it returns to its start
+                let first = ends(&pieces[run]).map(|e| e.0);
+                if let (Some((_, end)), Some(start)) = (this, first)
+                    && k > run
+                    && meet(end, start)
+                {
+                    pieces[k].next = Some((base + run) as u32);
+                    pieces[run].joined_before = true;
+                }
+                run = k + 1;
+            }
+        }
+    }
 }
 
 /// For every cell of `layout`, the pieces a disc of radius up to
@@ -353,4 +459,68 @@ fn cell_lists(
     }
     start.push(pieces.len() as u32);
     (start, pieces)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{Path, nearest_surface};
+    use serde::{Deserialize, Serialize};
+
+    /// A wall along a path, for the contact rules.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct Along(Path, bool);
+
+    #[typetag::serde]
+    impl Boundary for Along {
+        fn surface(&self, p: DVec2) -> Surface {
+            nearest_surface(&self.primitives().unwrap(), p)
+        }
+        fn primitives(&self) -> Option<Vec<Primitive>> {
+            self.0.primitives(self.1).ok()
+        }
+    }
+
+    fn contacts(points: &[(f64, f64)], closed: bool, at: (f64, f64)) -> Vec<f64> {
+        let path = Path::polyline(
+            &points
+                .iter()
+                .map(|&(x, y)| DVec2::new(x, y))
+                .collect::<Vec<_>>(),
+        );
+        let scene = Scene::new(vec![Box::new(Along(path, closed))], 1.0, 1.0, 1.0).unwrap();
+        let mut out = Vec::new();
+        let p = DVec2::new(at.0, at.1);
+        scene.contacts(p, 0.5, |s, _| out.push(s.distance));
+        let mut brute = Vec::new();
+        scene.contacts_brute(p, 0.5, |s, _| brute.push(s.distance));
+        assert_eq!(out, brute, "cell lists and all pieces agree");
+        out
+    }
+
+    #[test]
+    fn a_joint_counts_once_and_faces_each() {
+        // an outer (convex) corner: the disc touches the shared point once
+        let convex = contacts(&[(-5.0, 0.0), (0.0, 0.0), (0.0, -5.0)], false, (0.3, 0.3));
+        assert_eq!(convex.len(), 1);
+        assert!((convex[0] - 0.18f64.sqrt()).abs() < 1e-12);
+        // an inner (concave) corner: two walls, two contacts
+        let concave = contacts(&[(5.0, 0.0), (0.0, 0.0), (0.0, 5.0)], false, (0.3, 0.2));
+        assert_eq!(concave.len(), 2);
+        // a straight wall cut in two: a disc over the cut feels one wall
+        let straight = contacts(&[(-5.0, 0.0), (0.0, 0.0), (5.0, 0.0)], false, (0.0, 0.3));
+        assert_eq!(straight, [0.3]);
+        let near = contacts(&[(-5.0, 0.0), (0.0, 0.0), (5.0, 0.0)], false, (0.1, 0.3));
+        assert_eq!(near.len(), 1);
+        // the ends of an open path are ordinary contacts; a closed one has
+        // a joint where it closes
+        assert_eq!(
+            contacts(&[(0.0, 0.0), (5.0, 0.0)], false, (-0.3, 0.0)).len(),
+            1
+        );
+        let square = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)];
+        assert_eq!(contacts(&square, true, (-0.3, -0.3)).len(), 1);
+        assert_eq!(contacts(&square, false, (-0.3, -0.3)).len(), 1);
+        assert_eq!(contacts(&square, true, (0.3, 0.2)).len(), 2);
+    }
 }

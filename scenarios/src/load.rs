@@ -231,6 +231,7 @@ fn humanize(message: &str) -> String {
         ("expected u32", "expected a whole number >= 0"),
         ("expected usize", "expected a whole number >= 0"),
         ("expected a boolean", "expected true or false"),
+        ("expected a sequence", "expected a list"),
     ]
     .iter()
     .fold(message.to_string(), |m, (from, to)| m.replace(from, to))
@@ -411,7 +412,9 @@ fn triggers(scenario: &Scenario, every: &[Option<f64>]) -> Result<Vec<Trigger>, 
             Some(t) if t.is_nan() || t <= 0.0 => {
                 return Err(FieldError::new(
                     field,
-                    format!("expected a positive model time between observations (inf: never), got {t}"),
+                    format!(
+                        "expected a positive model time between observations (inf: never), got {t}"
+                    ),
                 ));
             }
             Some(t) => match steps_of(scenario, &field, t)? {

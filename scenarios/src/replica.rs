@@ -50,7 +50,10 @@ pub fn engine_for(
     world: World,
     seed: u64,
 ) -> discflow_core::Result<Engine> {
-    let dynamics = loaded.scenario.model.build(&world, loaded.recycler.clone())?;
+    let dynamics = loaded
+        .scenario
+        .model
+        .build(&world, loaded.recycler.clone())?;
     let observers = loaded
         .scenario
         .observers

@@ -475,7 +475,11 @@ fn execute(study: &Study, tasks: &[Task], opts: &RunOptions) -> Result<Results, 
             .collect()
     });
     board.finish();
-    if let Some(e) = work.first_error.into_inner().unwrap_or_else(|p| p.into_inner()) {
+    if let Some(e) = work
+        .first_error
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner())
+    {
         return Err(e);
     }
     let results: Results = finished.into_iter().flatten().collect();

@@ -116,10 +116,7 @@ fn system(
     let n = engine.world.len();
     eprintln!(
         "{}: {n} discs, warm-up {} {}s, then {} × {steps} timed {what}",
-        loaded.scenario.name,
-        loaded.scenario.run.warmup,
-        info.time_unit,
-        args.repeat
+        loaded.scenario.name, loaded.scenario.run.warmup, info.time_unit, args.repeat
     );
     let mut rates = Vec::new();
     for _ in 0..args.repeat {

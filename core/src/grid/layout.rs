@@ -250,7 +250,12 @@ mod tests {
         assert_eq!((nx, ny), (9, 2));
         assert!(l.cell_size() >= 1.1);
         // the last cell ends at or beyond the far corner
-        assert!(l.cell_area(nx - 1, ny - 1).max.cmpge(DVec2::new(7.0, 4.0)).all());
+        assert!(
+            l.cell_area(nx - 1, ny - 1)
+                .max
+                .cmpge(DVec2::new(7.0, 4.0))
+                .all()
+        );
         // points outside clamp to the border cells
         assert_eq!(l.clamp(l.raw_coords(DVec2::new(-50.0, 50.0))), (0, ny - 1));
     }

@@ -9,9 +9,9 @@
 
 use glam::DVec2;
 
-use super::kernels::{block_order, line_hits};
 #[cfg(target_arch = "x86_64")]
 use super::kernels::line_hits_avx;
+use super::kernels::{block_order, line_hits};
 use super::layout::{Periodic, neighbours};
 use super::storage::{CellGrid, NONE, Slot};
 

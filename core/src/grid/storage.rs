@@ -249,10 +249,7 @@ mod tests {
 
     #[test]
     fn overflowing_cell_grows_and_keeps_everyone() {
-        let layout = GridLayout::new(
-            Aabb::new(DVec2::new(-5.0, -5.0), DVec2::new(5.0, 5.0)),
-            1.0,
-        );
+        let layout = GridLayout::new(Aabb::new(DVec2::new(-5.0, -5.0), DVec2::new(5.0, 5.0)), 1.0);
         let mut g = CellGrid::new(layout, 64);
         for id in 0..20 {
             g.insert(id, DVec2::new(0.1 + 0.01 * id as f64, 0.2), 0.5);

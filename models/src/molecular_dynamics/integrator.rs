@@ -83,19 +83,16 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
                 continue;
             }
             let (xi, ri) = (x[i], r[i]);
-            let pieces = scene.pieces_near(xi);
-            for piece in pieces {
-                let s = scene.piece_surface(piece, xi);
+            let contact = &self.contact;
+            let mut fi = acc[i];
+            scene.contacts(xi, ri, |s, damping| {
+                // the mirror image: overlap 2 delta, approach speed 2 v·n
                 let delta = ri - s.distance;
-                if delta > 0.0 {
-                    // the mirror image: overlap 2 delta, approach speed 2 v·n
-                    let vn = 2.0 * v[i].dot(s.normal);
-                    let f = self
-                        .contact
-                        .normal_force(2.0 * delta, 2.0 * ri, vn, piece.damping);
-                    acc[i] += s.normal * f;
-                }
-            }
+                let vn = 2.0 * v[i].dot(s.normal);
+                let f = contact.normal_force(2.0 * delta, 2.0 * ri, vn, damping);
+                fi += s.normal * f;
+            });
+            acc[i] = fi;
             acc[i] = acc[i] * self.inv_mass[i] - DVec2::new(0.0, self.gravity);
         }
     }
@@ -230,8 +227,8 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
     }
 }
 
-/// Accelerations from a brute-force loop over every pair and every boundary,
-/// independent of the Verlet list and the cell lists (for tests).
+/// Accelerations from a brute-force loop over every pair and every boundary
+/// piece, independent of the Verlet list and the cell lists (for tests).
 pub fn brute_force_accelerations(
     world: &World,
     contact: &dyn ContactLaw,
@@ -254,15 +251,12 @@ pub fn brute_force_accelerations(
                 acc[j] -= f;
             }
         }
-        for b in world.scene().boundaries() {
-            let s = b.surface(p.position[i]);
-            let delta = p.radius[i] - s.distance;
-            if delta > 0.0 {
-                let vn = 2.0 * p.velocity[i].dot(s.normal);
-                acc[i] +=
-                    s.normal * contact.normal_force(2.0 * delta, p.diameter[i], vn, b.damping());
-            }
-        }
+        let (xi, ri, vi) = (p.position[i], p.radius[i], p.velocity[i]);
+        world.scene().contacts_brute(xi, ri, |s, damping| {
+            let vn = 2.0 * vi.dot(s.normal);
+            acc[i] +=
+                s.normal * contact.normal_force(2.0 * (ri - s.distance), 2.0 * ri, vn, damping);
+        });
     }
     for i in (0..n).filter(|&i| active(i)) {
         acc[i] = acc[i] / p.mass[i] - DVec2::new(0.0, gravity);
@@ -280,7 +274,8 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
 /// Accelerations as the integrator computes them — Verlet list, cell lists
 /// for the walls — from the world's current state (for tests).
 pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<DVec2> {
-    let mut md = MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, Recycler::closed());
+    let mut md =
+        MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, Recycler::closed());
     md.accel = vec![DVec2::ZERO; world.len()];
     md.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
     md.neighbors.build(world);

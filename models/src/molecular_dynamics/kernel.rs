@@ -32,7 +32,11 @@ fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
 ) -> Option<Box<dyn Dynamics>> {
     let law: C = registry::rebuild(&*model.contact)
         .filter(|c: &C| c.typetag_name() == model.contact.typetag_name())?;
-    Some(Box::new(MdDynamics::new(Box::new(law), model, recycler.clone())))
+    Some(Box::new(MdDynamics::new(
+        Box::new(law),
+        model,
+        recycler.clone(),
+    )))
 }
 
 /// The integrator of `model`: a registered kernel's, or the one over the

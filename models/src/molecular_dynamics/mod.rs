@@ -108,4 +108,3 @@ inventory::submit! {
         example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin",
     }
 }
-

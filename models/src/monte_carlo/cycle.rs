@@ -80,7 +80,8 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
     fn restore_state(&mut self, world: &World, state: serde_json::Value) -> Result<()> {
         let s: McState = discflow_core::checkpoint::load_state("Monte Carlo", state)?;
         let n = world.len();
-        let ok = s.order.len() == n && s.skip.len() == n && s.order.iter().all(|&i| (i as usize) < n);
+        let ok =
+            s.order.len() == n && s.skip.len() == n && s.order.iter().all(|&i| (i as usize) < n);
         if !ok {
             return Err(discflow_core::checkpoint::mismatch(format!(
                 "the saved Monte Carlo state is not for {n} particles"

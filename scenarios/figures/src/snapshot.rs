@@ -154,7 +154,10 @@ impl Figure for SnapshotFigure<'_> {
                     .map(|_| ()),
                 other => chart
                     .draw_series(LineSeries::new(
-                        other.polyline(per_unit.recip()).into_iter().map(|q| (q.x, q.y)),
+                        other
+                            .polyline(per_unit.recip())
+                            .into_iter()
+                            .map(|q| (q.x, q.y)),
                         wall,
                     ))
                     .map(|_| ()),
@@ -260,4 +263,3 @@ fn speed_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> D
         .map_err(|e| e.to_string())?;
     Ok(())
 }
-

@@ -1,9 +1,20 @@
 //! Geometric primitives that boundaries are made of.
 //!
-//! A boundary that can describe its surface as [`Primitive`]s gets the fast
-//! path: the scene stores the primitives in a flat list, finds which ones can
-//! touch each grid cell once, and the overlap test and the contact force
-//! evaluate them inline. Others are evaluated through [`crate::Boundary::surface`].
+//! A boundary that can describe its surface as [`Primitive`]s — straight
+//! segments, circular arcs and solid discs — gets the fast path: the scene
+//! stores the primitives in a flat list, finds which ones can touch each
+//! grid cell once, and the overlap test and the contact force evaluate them
+//! inline. Others are evaluated through [`crate::Boundary::surface`].
+//! A [`Path`] (points joined by segments and arcs, as a scenario file
+//! writes it) builds primitives.
+
+mod arc;
+mod path;
+mod segment;
+
+pub use arc::Arc;
+pub use path::{Path, PathStep, Xy};
+pub use segment::Segment;
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
@@ -87,43 +98,16 @@ impl Surface {
     }
 }
 
-/// A line segment from `a` to `b`. Distance is to the segment, so a point
-/// beyond an end sees that end point, not the infinite line.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Segment {
-    /// First end.
-    pub a: DVec2,
-    /// Second end.
-    pub b: DVec2,
-    ab: DVec2,
-    inv_len2: f64,
-}
-
-impl Segment {
-    /// The segment between two points (which must differ).
-    pub fn new(a: DVec2, b: DVec2) -> Self {
-        let ab = b - a;
-        let len2 = ab.length_squared();
-        Self {
-            a,
-            b,
-            ab,
-            inv_len2: if len2 > 0.0 { 1.0 / len2 } else { 0.0 },
-        }
-    }
-
-    /// The point of the segment closest to `p`.
-    #[inline]
-    pub fn closest(&self, p: DVec2) -> DVec2 {
-        let t = ((p - self.a).dot(self.ab) * self.inv_len2).clamp(0.0, 1.0);
-        self.a + self.ab * t
-    }
-
-    /// Squared distance from `p` to the segment.
-    #[inline]
-    pub fn distance_squared(&self, p: DVec2) -> f64 {
-        (p - self.closest(p)).length_squared()
-    }
+/// Where on a piece its point nearest to a disc lies, in the direction the
+/// piece's path runs: at its start, at its end, or in between.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Foot {
+    /// The first point.
+    Start,
+    /// Strictly between the ends (a face contact; always for a solid disc).
+    Inside,
+    /// The last point.
+    End,
 }
 
 /// A built-in surface piece.
@@ -138,12 +122,20 @@ pub enum Primitive {
         /// Radius.
         radius: f64,
     },
+    /// A curved wall: a circular arc (unsigned distance).
+    Arc(Arc),
 }
 
 impl Primitive {
     /// A wall segment from `a` to `b`.
     pub fn segment(a: DVec2, b: DVec2) -> Self {
         Primitive::Segment(Segment::new(a, b))
+    }
+
+    /// A wall along the circle of `radius` around `centre`, from the angle
+    /// `start` through `sweep` radians (positive: counter-clockwise).
+    pub fn arc(centre: DVec2, radius: f64, start: f64, sweep: f64) -> Self {
+        Primitive::Arc(Arc::new(centre, radius, start, sweep))
     }
 
     /// A fixed disc of the given diameter.
@@ -164,6 +156,7 @@ impl Primitive {
                 let s = radius + r;
                 (p - *centre).length_squared() < s * s
             }
+            Primitive::Arc(arc) => arc.overlaps(p, r),
         }
     }
 
@@ -193,6 +186,42 @@ impl Primitive {
                     normal,
                 }
             }
+            Primitive::Arc(arc) => arc.surface(p),
+        }
+    }
+
+    /// [`Primitive::surface`], and where the nearest point is: contacts at
+    /// the joint of two pieces of one path are counted once
+    /// ([`crate::Scene::contacts`]).
+    #[inline]
+    pub fn contact(&self, p: DVec2) -> (Surface, Foot) {
+        match self {
+            Primitive::Segment(s) => {
+                let (q, foot) = s.foot(p);
+                let d = p - q;
+                let len = d.length();
+                let normal = if len > 0.0 {
+                    d / len
+                } else {
+                    s.ab.perp().normalize_or(DVec2::Y)
+                };
+                let surface = Surface {
+                    distance: len,
+                    normal,
+                };
+                (surface, foot)
+            }
+            Primitive::Arc(arc) => arc.contact(p),
+            Primitive::Disc { .. } => (self.surface(p), Foot::Inside),
+        }
+    }
+
+    /// Where the piece's path starts and ends (`None` for a solid disc).
+    pub fn path_ends(&self) -> Option<(DVec2, DVec2)> {
+        match self {
+            Primitive::Segment(s) => Some((s.a, s.b)),
+            Primitive::Arc(arc) => Some(arc.path_ends()),
+            Primitive::Disc { .. } => None,
         }
     }
 
@@ -203,6 +232,9 @@ impl Primitive {
             Primitive::Segment(s) => vec![s.a, s.b],
             Primitive::Disc { centre, radius } => {
                 circle_points(*centre, *radius, 0.0, std::f64::consts::TAU, step)
+            }
+            Primitive::Arc(arc) => {
+                circle_points(arc.centre, arc.radius, arc.start_angle(), arc.sweep(), step)
             }
         }
     }
@@ -215,6 +247,7 @@ impl Primitive {
                 min: *centre - DVec2::splat(*radius),
                 max: *centre + DVec2::splat(*radius),
             },
+            Primitive::Arc(arc) => arc.bounds(),
         }
     }
 
@@ -231,7 +264,13 @@ impl Primitive {
 /// Points on the circle of `radius` around `centre` from angle `start`
 /// through `sweep` (signed, radians), at most `step` apart (and at least 8
 /// pieces per turn).
-fn circle_points(centre: DVec2, radius: f64, start: f64, sweep: f64, step: f64) -> Vec<DVec2> {
+pub(crate) fn circle_points(
+    centre: DVec2,
+    radius: f64,
+    start: f64,
+    sweep: f64,
+    step: f64,
+) -> Vec<DVec2> {
     let length = (sweep * radius).abs();
     let pieces = (length / step.max(1e-9))
         .max(8.0 * sweep.abs() / std::f64::consts::TAU)
