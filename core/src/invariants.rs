@@ -46,9 +46,31 @@ pub fn domain(world: &World) -> Aabb {
 
 /// Checks every invariant; the first violation found.
 pub fn check(world: &World, expect: Expectations) -> Result<(), Violation> {
+    check_count(world, expect.count)?;
+    for i in 0..world.len() {
+        check_particle(world, i, expect.hard_core)?;
+    }
+    let active = world.particles().active_count();
+    if world.grid().len() != active {
+        return Err(Violation {
+            particle: 0,
+            message: format!(
+                "the neighbour grid holds {} particles, {active} are active",
+                world.grid().len()
+            ),
+        });
+    }
+    if expect.hard_core {
+        check_overlaps(world)?;
+    }
+    Ok(())
+}
+
+/// N is what the run started with, in every array of the particle store.
+fn check_count(world: &World, count: usize) -> Result<(), Violation> {
     let p = world.particles();
     let n = p.len();
-    if n != expect.count
+    if n != count
         || p.position.len() != n
         || p.velocity.len() != n
         || p.state.len() != n
@@ -62,109 +84,89 @@ pub fn check(world: &World, expect: Expectations) -> Result<(), Violation> {
                 p.position.len(),
                 p.velocity.len(),
                 p.state.len(),
-                expect.count
+                count
             ),
         });
-    }
-    let area = domain(world);
-    let grid = world.grid();
-    let mut active = 0usize;
-    for i in 0..n {
-        let (x, v) = (p.position[i], p.velocity[i]);
-        if !x.is_finite() || !v.is_finite() {
-            return Err(Violation {
-                particle: i,
-                message: format!(
-                    "not a finite number: position ({}, {}), velocity ({}, {})",
-                    x.x, x.y, v.x, v.y
-                ),
-            });
-        }
-        if p.state[i] != ParticleState::Active {
-            if grid.contains(i) {
-                return Err(Violation {
-                    particle: i,
-                    message: "waiting outside the system but still in the neighbour grid"
-                        .to_string(),
-                });
-            }
-            continue;
-        }
-        active += 1;
-        if x.x < area.min.x || x.x > area.max.x || x.y < area.min.y || x.y > area.max.y {
-            return Err(Violation {
-                particle: i,
-                message: format!(
-                    "outside the domain: position ({}, {}), domain x in [{}, {}], y in [{}, {}]",
-                    x.x, x.y, area.min.x, area.max.x, area.min.y, area.max.y
-                ),
-            });
-        }
-        match grid.slot_of(i) {
-            // molecular dynamics re-indexes the grid only when it rebuilds
-            // its Verlet list; Monte Carlo keeps it exact after every move
-            Some(s) if s.pos == x || !expect.hard_core => {}
-            Some(s) => {
-                return Err(Violation {
-                    particle: i,
-                    message: format!(
-                        "the neighbour grid has it at ({}, {}), the particle store at ({}, {})",
-                        s.pos.x, s.pos.y, x.x, x.y
-                    ),
-                });
-            }
-            None => {
-                return Err(Violation {
-                    particle: i,
-                    message: format!(
-                        "active at ({}, {}) but missing from the neighbour grid",
-                        x.x, x.y
-                    ),
-                });
-            }
-        }
-    }
-    if grid.len() != active {
-        return Err(Violation {
-            particle: 0,
-            message: format!(
-                "the neighbour grid holds {} particles, {active} are active",
-                grid.len()
-            ),
-        });
-    }
-    if expect.hard_core {
-        match world.find_overlap() {
-            None => {}
-            Some(Overlap::Pair(i, j)) => {
-                let d = grid.image(p.position[i] - p.position[j]).length();
-                return Err(Violation {
-                    particle: i,
-                    message: format!(
-                        "overlaps particle {j}: centres {d} apart, radii {} + {} (positions ({}, {}) and ({}, {}))",
-                        p.radius[i],
-                        p.radius[j],
-                        p.position[i].x,
-                        p.position[i].y,
-                        p.position[j].x,
-                        p.position[j].y
-                    ),
-                });
-            }
-            Some(Overlap::Boundary { particle, boundary }) => {
-                let s = world.scene().boundaries()[boundary].surface(p.position[particle]);
-                return Err(Violation {
-                    particle,
-                    message: format!(
-                        "overlaps boundary {boundary}: centre at ({}, {}) is {} from its surface, radius {}",
-                        p.position[particle].x,
-                        p.position[particle].y,
-                        s.distance,
-                        p.radius[particle]
-                    ),
-                });
-            }
-        }
     }
     Ok(())
+}
+
+/// Particle `i`: finite, inside the domain when active, and in the grid
+/// exactly when active — at its position when the grid is kept exact
+/// (hard-core Monte Carlo).
+fn check_particle(world: &World, i: usize, exact_grid: bool) -> Result<(), Violation> {
+    let p = world.particles();
+    let grid = world.grid();
+    let fail = |message: String| {
+        Err(Violation {
+            particle: i,
+            message,
+        })
+    };
+    let (x, v) = (p.position[i], p.velocity[i]);
+    if !x.is_finite() || !v.is_finite() {
+        return fail(format!(
+            "not a finite number: position ({}, {}), velocity ({}, {})",
+            x.x, x.y, v.x, v.y
+        ));
+    }
+    if p.state[i] != ParticleState::Active {
+        if grid.contains(i) {
+            return fail("waiting outside the system but still in the neighbour grid".to_string());
+        }
+        return Ok(());
+    }
+    let area = domain(world);
+    if x.x < area.min.x || x.x > area.max.x || x.y < area.min.y || x.y > area.max.y {
+        return fail(format!(
+            "outside the domain: position ({}, {}), domain x in [{}, {}], y in [{}, {}]",
+            x.x, x.y, area.min.x, area.max.x, area.min.y, area.max.y
+        ));
+    }
+    match grid.slot_of(i) {
+        // molecular dynamics re-indexes the grid only when it rebuilds
+        // its Verlet list; Monte Carlo keeps it exact after every move
+        Some(s) if s.pos == x || !exact_grid => Ok(()),
+        Some(s) => fail(format!(
+            "the neighbour grid has it at ({}, {}), the particle store at ({}, {})",
+            s.pos.x, s.pos.y, x.x, x.y
+        )),
+        None => fail(format!(
+            "active at ({}, {}) but missing from the neighbour grid",
+            x.x, x.y
+        )),
+    }
+}
+
+/// No two active discs and no disc and boundary overlap (O(N²)).
+fn check_overlaps(world: &World) -> Result<(), Violation> {
+    let p = world.particles();
+    match world.find_overlap() {
+        None => Ok(()),
+        Some(Overlap::Pair(i, j)) => {
+            let d = world.grid().image(p.position[i] - p.position[j]).length();
+            Err(Violation {
+                particle: i,
+                message: format!(
+                    "overlaps particle {j}: centres {d} apart, radii {} + {} (positions ({}, {}) and ({}, {}))",
+                    p.radius[i],
+                    p.radius[j],
+                    p.position[i].x,
+                    p.position[i].y,
+                    p.position[j].x,
+                    p.position[j].y
+                ),
+            })
+        }
+        Some(Overlap::Boundary { particle, boundary }) => {
+            let s = world.scene().boundaries()[boundary].surface(p.position[particle]);
+            Err(Violation {
+                particle,
+                message: format!(
+                    "overlaps boundary {boundary}: centre at ({}, {}) is {} from its surface, radius {}",
+                    p.position[particle].x, p.position[particle].y, s.distance, p.radius[particle]
+                ),
+            })
+        }
+    }
 }

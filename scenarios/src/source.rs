@@ -368,6 +368,23 @@ pub fn get_path(doc: &toml::Table, path: &str) -> Option<toml::Value> {
     Some(node.clone())
 }
 
+/// Orders dotted paths part by part, list indices as numbers:
+/// `boundaries.9` before `boundaries.10`.
+pub fn compare_paths(a: &str, b: &str) -> std::cmp::Ordering {
+    let parts = |p: &str| split_path(p).unwrap_or_else(|_| vec![p.to_string()]);
+    let (a, b) = (parts(a), parts(b));
+    for (x, y) in a.iter().zip(&b) {
+        let order = match (x.parse::<u64>(), y.parse::<u64>()) {
+            (Ok(i), Ok(j)) => i.cmp(&j),
+            _ => x.cmp(y),
+        };
+        if order.is_ne() {
+            return order;
+        }
+    }
+    a.len().cmp(&b.len())
+}
+
 /// Removes the entry at `path` (an array element or a table key).
 pub fn remove_path(doc: &mut toml::Table, path: &str) -> Result<(), String> {
     let parts = split_path(path)?;

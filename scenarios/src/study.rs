@@ -34,7 +34,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::load::{self, LoadedScenario, STUDY_TABLES};
 use crate::results::Params;
-use crate::source::{Override, ScenarioError, Source, get_path, remove_path, set_path, split_path};
+use crate::source::{
+    Override, ScenarioError, Source, compare_paths, get_path, remove_path, set_path, split_path,
+};
 
 /// Which run set of a study.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -213,189 +215,15 @@ impl Study {
         overrides: &[Override],
     ) -> Result<Self, ScenarioError> {
         let (source, document) = load::parse_document(file, text, overrides)?;
-        let at = |field: &str, msg: String| source.error(field, msg, overrides);
         let mut base = document.clone();
-        let meta: BTreeMap<&str, toml::Value> = STUDY_TABLES
-            .iter()
-            .filter_map(|t| base.remove(*t).map(|v| (*t, v)))
-            .collect();
-
-        let sweep = parse_sweep(meta.get("sweep"), &at)?;
-        let normalize: Option<Normalize> = typed(meta.get("normalize"), "normalize", &at)?;
-        let companions: Vec<Companion> =
-            typed(meta.get("companions"), "companions", &at)?.unwrap_or_default();
-        let plot: PlotSpec = typed(meta.get("plot"), "plot", &at)?.unwrap_or_default();
-        check_meta(&sweep, &normalize, &companions, &plot, &at)?;
-
-        // overrides of the study tables shape the study; they are not
-        // parameters of its systems (no `sweep."model.dt"` column)
-        let mut cli_params = load::params_of(overrides);
-        cli_params.retain(|path, _| {
-            let head = path.split('.').next().unwrap_or("");
-            !matches!(head, "sweep" | "normalize" | "companions" | "plot")
-        });
-        let mut runs = Vec::new();
-        let mut points = Vec::new();
-        let mut reference_of: BTreeMap<String, usize> = BTreeMap::new();
-        let mut references = Vec::new();
-        let mut reference_sets = Vec::new();
-        let removed = normalize
-            .as_ref()
-            .map(|n| n.remove.clone())
-            .unwrap_or_default();
-
-        for (p, combo) in cartesian(&sweep).into_iter().enumerate() {
-            let point_overrides = sweep_overrides(&source, &sweep, &combo);
-            let mut origins = overrides.to_vec();
-            origins.extend(point_overrides.iter().cloned());
-            let mut doc = base.clone();
-            for o in &point_overrides {
-                set_path(&mut doc, &o.path, o.value.clone())
-                    .map_err(|m| at(&format!("sweep.{}", o.path), m))?;
-            }
-            let values: Params = load::params_of(&point_overrides);
-            let mut params = cli_params.clone();
-            params.extend(values.clone());
-            let loaded = load::load_doc(&source, doc.clone(), &origins, params.clone())?;
-            let replicas = loaded.scenario.run.replicas;
-            let run = runs.len();
-            let kind = RunKind::Point(p);
-            runs.push(RunSet {
-                kind,
-                stem: kind.stem(&companions),
-                loaded,
-                replicas,
-            });
-
-            let mut point_companions = Vec::new();
-            for (c, comp) in companions.iter().enumerate() {
-                let mut cdoc = doc.clone();
-                let mut corigins = origins.clone();
-                for (target, source_path) in &comp.copy {
-                    let from = source_path.as_str().unwrap_or_default();
-                    let value = get_path(&cdoc, from).ok_or_else(|| {
-                        at(
-                            &format!("companions.{c}.copy"),
-                            format!("there is no `{from}` to copy into `{target}`"),
-                        )
-                    })?;
-                    set_path(&mut cdoc, target, value.clone())
-                        .map_err(|m| at(&format!("companions.{c}.copy"), m))?;
-                    corigins.push(Override {
-                        origin: format!("[[companions]] {} copy {target} = {from}", comp.name),
-                        path: target.clone(),
-                        value,
-                        location: source.locate(&format!("companions.{c}.copy.{target}")),
-                    });
-                }
-                for (target, value) in &comp.set {
-                    set_path(&mut cdoc, target, value.clone())
-                        .map_err(|m| at(&format!("companions.{c}.set"), m))?;
-                    corigins.push(Override {
-                        origin: format!("[[companions]] {} set {target}", comp.name),
-                        path: target.clone(),
-                        value: value.clone(),
-                        location: source.locate(&format!("companions.{c}.set.{target}")),
-                    });
-                }
-                let loaded = load::load_doc(&source, cdoc, &corigins, params.clone())?;
-                let replicas = comp.replicas.unwrap_or(loaded.scenario.run.replicas);
-                let kind = RunKind::Companion {
-                    point: p,
-                    companion: c,
-                };
-                point_companions.push(runs.len());
-                runs.push(RunSet {
-                    kind,
-                    stem: kind.stem(&companions),
-                    loaded,
-                    replicas,
-                });
-            }
-
-            let reference = match &normalize {
-                None => None,
-                Some(norm) => {
-                    // the reference keeps the swept values that do not touch removed entries
-                    let kept: Vec<&Override> = point_overrides
-                        .iter()
-                        .filter(|o| {
-                            !removed
-                                .iter()
-                                .any(|r| o.path == *r || o.path.starts_with(&format!("{r}.")))
-                        })
-                        .collect();
-                    let key = kept
-                        .iter()
-                        .map(|o| o.to_arg())
-                        .collect::<Vec<_>>()
-                        .join("&");
-                    Some(match reference_of.get(&key) {
-                        Some(k) => *k,
-                        None => {
-                            let k = references.len();
-                            let mut rdoc = base.clone();
-                            let mut rorigins = overrides.to_vec();
-                            for o in &kept {
-                                set_path(&mut rdoc, &o.path, o.value.clone())
-                                    .map_err(|m| at(&format!("sweep.{}", o.path), m))?;
-                                rorigins.push((*o).clone());
-                            }
-                            // remove from the highest index down, so indices stay valid
-                            let mut order: Vec<&String> = norm.remove.iter().collect();
-                            order.sort_by(|a, b| b.cmp(a));
-                            for r in order {
-                                remove_path(&mut rdoc, r).map_err(|m| {
-                                    at("normalize.remove", format!("cannot remove `{r}`: {m}"))
-                                })?;
-                            }
-                            let mut rparams = cli_params.clone();
-                            rparams.extend(kept.iter().map(|o| {
-                                (
-                                    o.path.clone(),
-                                    serde_json::to_value(&o.value).unwrap_or_default(),
-                                )
-                            }));
-                            let loaded = load::load_doc(&source, rdoc, &rorigins, rparams)?;
-                            let replicas = norm.replicas.unwrap_or(loaded.scenario.run.replicas);
-                            let kind = RunKind::Reference(k);
-                            reference_sets.push(RunSet {
-                                kind,
-                                stem: kind.stem(&companions),
-                                loaded,
-                                replicas,
-                            });
-                            reference_of.insert(key, k);
-                            references.push(k);
-                            k
-                        }
-                    })
-                }
-            };
-            points.push(Point {
-                values,
-                run,
-                reference,
-                companions: point_companions,
-            });
+        let meta = Meta::take(&mut base, &|field: &str, msg: String| {
+            source.error(field, msg, overrides)
+        })?;
+        let mut build = Builder::new(&source, overrides, base, &meta);
+        for (p, combo) in cartesian(&meta.sweep).into_iter().enumerate() {
+            build.point(p, &combo)?;
         }
-        let first_reference = runs.len();
-        let references = references.iter().map(|k| first_reference + k).collect();
-        runs.extend(reference_sets);
-        let name = runs[0].loaded.scenario.name.clone();
-        Ok(Study {
-            source,
-            overrides: overrides.to_vec(),
-            document,
-            name,
-            sweep,
-            normalize,
-            companions,
-            plot,
-            runs,
-            points,
-            references,
-        })
+        Ok(build.finish(document))
     }
 
     /// Every task, in canonical order: run sets in order, replicas in order.
@@ -447,6 +275,266 @@ impl Study {
             .clone()
             .unwrap_or_else(|| path.clone());
         Some((path, label))
+    }
+}
+
+/// The study tables of a scenario file, read and checked.
+struct Meta {
+    sweep: Vec<(String, Vec<toml::Value>)>,
+    normalize: Option<Normalize>,
+    companions: Vec<Companion>,
+    plot: PlotSpec,
+}
+
+impl Meta {
+    /// Takes the study tables out of `base`, which is then the base system.
+    fn take(
+        base: &mut toml::Table,
+        at: &impl Fn(&str, String) -> ScenarioError,
+    ) -> Result<Self, ScenarioError> {
+        let tables: BTreeMap<&str, toml::Value> = STUDY_TABLES
+            .iter()
+            .filter_map(|t| base.remove(*t).map(|v| (*t, v)))
+            .collect();
+        let meta = Meta {
+            sweep: parse_sweep(tables.get("sweep"), at)?,
+            normalize: typed(tables.get("normalize"), "normalize", at)?,
+            companions: typed(tables.get("companions"), "companions", at)?.unwrap_or_default(),
+            plot: typed(tables.get("plot"), "plot", at)?.unwrap_or_default(),
+        };
+        check_meta(
+            &meta.sweep,
+            &meta.normalize,
+            &meta.companions,
+            &meta.plot,
+            at,
+        )?;
+        Ok(meta)
+    }
+}
+
+/// Builds a study's run sets point by point.
+struct Builder<'a> {
+    source: &'a Source,
+    overrides: &'a [Override],
+    base: toml::Table,
+    meta: &'a Meta,
+    /// The command-line overrides that are parameters of the systems
+    /// (overrides of the study tables shape the study instead: no
+    /// `sweep."model.dt"` column).
+    cli_params: Params,
+    runs: Vec<RunSet>,
+    points: Vec<Point>,
+    /// Each reference's run set, and the index of the reference with the
+    /// kept swept values of its key.
+    reference_sets: Vec<RunSet>,
+    reference_of: BTreeMap<String, usize>,
+}
+
+impl<'a> Builder<'a> {
+    fn new(
+        source: &'a Source,
+        overrides: &'a [Override],
+        base: toml::Table,
+        meta: &'a Meta,
+    ) -> Self {
+        let mut cli_params = load::params_of(overrides);
+        cli_params.retain(|path, _| {
+            let head = path.split('.').next().unwrap_or("");
+            !STUDY_TABLES.contains(&head)
+        });
+        Self {
+            source,
+            overrides,
+            base,
+            meta,
+            cli_params,
+            runs: Vec::new(),
+            points: Vec::new(),
+            reference_sets: Vec::new(),
+            reference_of: BTreeMap::new(),
+        }
+    }
+
+    fn at(&self, field: &str, message: String) -> ScenarioError {
+        self.source.error(field, message, self.overrides)
+    }
+
+    /// Sweep point `p` (`combo`: the index of each swept value), its
+    /// companions and its reference.
+    fn point(&mut self, p: usize, combo: &[usize]) -> Result<(), ScenarioError> {
+        let point_overrides = sweep_overrides(self.source, &self.meta.sweep, combo);
+        let mut origins = self.overrides.to_vec();
+        origins.extend(point_overrides.iter().cloned());
+        let mut doc = self.base.clone();
+        for o in &point_overrides {
+            set_path(&mut doc, &o.path, o.value.clone())
+                .map_err(|m| self.at(&format!("sweep.{}", o.path), m))?;
+        }
+        let values: Params = load::params_of(&point_overrides);
+        let mut params = self.cli_params.clone();
+        params.extend(values.clone());
+        let loaded = load::load_doc(self.source, doc.clone(), &origins, params.clone())?;
+        let run = self.push(RunKind::Point(p), loaded, None);
+        let companions = self.companions(p, &doc, &origins, &params)?;
+        let reference = match &self.meta.normalize {
+            Some(norm) => Some(self.reference(norm, &point_overrides)?),
+            None => None,
+        };
+        self.points.push(Point {
+            values,
+            run,
+            reference,
+            companions,
+        });
+        Ok(())
+    }
+
+    /// Adds a run set; its replicas are `replicas` or the scenario's.
+    fn push(&mut self, kind: RunKind, loaded: LoadedScenario, replicas: Option<u32>) -> usize {
+        let replicas = replicas.unwrap_or(loaded.scenario.run.replicas);
+        self.runs.push(RunSet {
+            kind,
+            stem: kind.stem(&self.meta.companions),
+            loaded,
+            replicas,
+        });
+        self.runs.len() - 1
+    }
+
+    /// Point `p`'s companions: its document with each companion's copies
+    /// and overrides.
+    fn companions(
+        &mut self,
+        p: usize,
+        doc: &toml::Table,
+        origins: &[Override],
+        params: &Params,
+    ) -> Result<Vec<usize>, ScenarioError> {
+        let mut sets = Vec::new();
+        for (c, comp) in self.meta.companions.iter().enumerate() {
+            let mut cdoc = doc.clone();
+            let mut corigins = origins.to_vec();
+            for (target, source_path) in &comp.copy {
+                let from = source_path.as_str().unwrap_or_default();
+                let value = get_path(&cdoc, from).ok_or_else(|| {
+                    self.at(
+                        &format!("companions.{c}.copy"),
+                        format!("there is no `{from}` to copy into `{target}`"),
+                    )
+                })?;
+                set_path(&mut cdoc, target, value.clone())
+                    .map_err(|m| self.at(&format!("companions.{c}.copy"), m))?;
+                corigins.push(Override {
+                    origin: format!("[[companions]] {} copy {target} = {from}", comp.name),
+                    path: target.clone(),
+                    value,
+                    location: self.source.locate(&format!("companions.{c}.copy.{target}")),
+                });
+            }
+            for (target, value) in &comp.set {
+                set_path(&mut cdoc, target, value.clone())
+                    .map_err(|m| self.at(&format!("companions.{c}.set"), m))?;
+                corigins.push(Override {
+                    origin: format!("[[companions]] {} set {target}", comp.name),
+                    path: target.clone(),
+                    value: value.clone(),
+                    location: self.source.locate(&format!("companions.{c}.set.{target}")),
+                });
+            }
+            let loaded = load::load_doc(self.source, cdoc, &corigins, params.clone())?;
+            let kind = RunKind::Companion {
+                point: p,
+                companion: c,
+            };
+            sets.push(self.push(kind, loaded, comp.replicas));
+        }
+        Ok(sets)
+    }
+
+    /// The reference of a point: the base system with the swept values that
+    /// touch no removed entry, and the removed entries gone; one per
+    /// distinct set of such values, shared by the points that have it.
+    fn reference(
+        &mut self,
+        norm: &Normalize,
+        point_overrides: &[Override],
+    ) -> Result<usize, ScenarioError> {
+        let kept: Vec<&Override> = point_overrides
+            .iter()
+            .filter(|o| {
+                !norm
+                    .remove
+                    .iter()
+                    .any(|r| o.path == *r || o.path.starts_with(&format!("{r}.")))
+            })
+            .collect();
+        let key = kept
+            .iter()
+            .map(|o| o.to_arg())
+            .collect::<Vec<_>>()
+            .join("&");
+        if let Some(k) = self.reference_of.get(&key) {
+            return Ok(*k);
+        }
+        let k = self.reference_sets.len();
+        let mut rdoc = self.base.clone();
+        let mut rorigins = self.overrides.to_vec();
+        for o in &kept {
+            set_path(&mut rdoc, &o.path, o.value.clone())
+                .map_err(|m| self.at(&format!("sweep.{}", o.path), m))?;
+            rorigins.push((*o).clone());
+        }
+        // remove from the highest index down, so the indices stay valid:
+        // `boundaries.10` before `boundaries.9`
+        let mut order: Vec<&String> = norm.remove.iter().collect();
+        order.sort_by(|a, b| compare_paths(b, a));
+        for r in order {
+            remove_path(&mut rdoc, r)
+                .map_err(|m| self.at("normalize.remove", format!("cannot remove `{r}`: {m}")))?;
+        }
+        let mut rparams = self.cli_params.clone();
+        rparams.extend(kept.iter().map(|o| {
+            (
+                o.path.clone(),
+                serde_json::to_value(&o.value).unwrap_or_default(),
+            )
+        }));
+        let loaded = load::load_doc(self.source, rdoc, &rorigins, rparams)?;
+        let kind = RunKind::Reference(k);
+        let replicas = norm.replicas.unwrap_or(loaded.scenario.run.replicas);
+        self.reference_sets.push(RunSet {
+            kind,
+            stem: kind.stem(&self.meta.companions),
+            loaded,
+            replicas,
+        });
+        self.reference_of.insert(key, k);
+        Ok(k)
+    }
+
+    /// The study: every point with its companions, then the references.
+    fn finish(mut self, document: toml::Table) -> Study {
+        let meta = self.meta;
+        let first_reference = self.runs.len();
+        let references = (0..self.reference_sets.len())
+            .map(|k| first_reference + k)
+            .collect();
+        self.runs.append(&mut self.reference_sets);
+        let name = self.runs[0].loaded.scenario.name.clone();
+        Study {
+            source: self.source.clone(),
+            overrides: self.overrides.to_vec(),
+            document,
+            name,
+            sweep: meta.sweep.clone(),
+            normalize: meta.normalize.clone(),
+            companions: meta.companions.clone(),
+            plot: meta.plot.clone(),
+            runs: self.runs,
+            points: self.points,
+            references,
+        }
     }
 }
 
@@ -694,6 +782,39 @@ replicas = 2
         );
         assert_eq!(r.loaded.params["model.proposal.alpha"], 0.439);
         assert!(!r.loaded.params.contains_key("boundaries.1.height"));
+    }
+
+    #[test]
+    fn normalize_removes_entries_in_index_order_not_text_order() {
+        // eleven boundaries: the hopper and ten small obstacles at heights 5..14
+        let mut text = BASE.replace(
+            "[[boundaries]]\ntype = \"DiscObstacle\"\ndiameter = 4.0\nheight = 6.0\n",
+            "",
+        );
+        for k in 0..10 {
+            text.push_str(&format!(
+                "[[boundaries]]\ntype = \"DiscObstacle\"\ndiameter = 0.5\nheight = {}.0\nx = {}.0\n",
+                5 + k,
+                (k % 3) as i32 - 1
+            ));
+        }
+        // "boundaries.2" sorts after "boundaries.10" as text; removing it
+        // first would shift the tenth out of range
+        text.push_str("[normalize]\nremove = [\"boundaries.2\", \"boundaries.10\"]\n");
+        let s = Study::load_text("s.toml", &text, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let r = &s.runs[s.references[0]].loaded.scenario.boundaries;
+        assert_eq!(r.len(), 9);
+        let heights: Vec<f64> = r[1..]
+            .iter()
+            .filter_map(|b| b.bounds())
+            .map(|bb| 0.5 * (bb.min.y + bb.max.y))
+            .collect();
+        // obstacle 1 (height 6) and obstacle 9 (height 14) are gone
+        assert_eq!(heights, [5.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0, 13.0]);
+        assert_eq!(
+            crate::source::compare_paths("boundaries.9", "boundaries.10"),
+            std::cmp::Ordering::Less
+        );
     }
 
     #[test]

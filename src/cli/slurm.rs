@@ -88,19 +88,7 @@ fn check_time(t: &str) -> Result<(), Failure> {
 }
 
 pub(super) fn slurm(args: SlurmArgs) -> Result<(), Failure> {
-    if args.tasks == 0 {
-        return Err(Failure::input("--tasks 0: expected at least 1 array task"));
-    }
-    if let Some(t) = &args.time {
-        check_time(t)?;
-    }
-    if let Some(p) = &args.partition
-        && (p.is_empty() || p.chars().any(|c| c.is_whitespace() || c == '\''))
-    {
-        return Err(Failure::input(format!(
-            "--partition {p:?}: expected a partition name"
-        )));
-    }
+    check_options(&args)?;
     let study = args.common.study(Some(&args.scenario))?;
     let pairs = study.tasks().len();
     let mut tasks = args.tasks as usize;
@@ -116,111 +104,168 @@ pub(super) fn slurm(args: SlurmArgs) -> Result<(), Failure> {
             .clone()
             .unwrap_or_else(|| PathBuf::from("results").join(&study.name)),
     )?;
-    let scenario = absolute(&args.scenario)?;
-    let exe = std::env::current_exe()
-        .map_err(|e| Failure::run(format!("cannot find the discflow program itself: {e}")))?;
-    let slurm_dir = out.join("slurm");
-    let shards = out.join("shards");
+    let jobs = Jobs::write_up(&args, &study.name, tasks, &out)?;
+    if args.dry_run {
+        jobs.print();
+        Ok(())
+    } else {
+        jobs.submit(&out)
+    }
+}
 
-    // the same overrides, in the same order, as the user gave them
-    let mut overrides = Vec::new();
-    for s in &args.common.set {
-        overrides.push(format!("--set {}", quote(s)));
-    }
-    if let Some(n) = args.common.replicas {
-        overrides.push(format!("--replicas {n}"));
-    }
-    let overrides = overrides.join(" ");
-    let name = format!("discflow-{}", study.name);
-    let mut header = format!(
-        "#!/bin/bash\n#SBATCH --job-name={name}\n#SBATCH --cpus-per-task={}\n",
-        args.cpus_per_task
-    );
-    if let Some(p) = &args.partition {
-        header.push_str(&format!("#SBATCH --partition={p}\n"));
+/// The options sbatch would reject, refused before anything is written.
+fn check_options(args: &SlurmArgs) -> Result<(), Failure> {
+    if args.tasks == 0 {
+        return Err(Failure::input("--tasks 0: expected at least 1 array task"));
     }
     if let Some(t) = &args.time {
-        header.push_str(&format!("#SBATCH --time={t}\n"));
+        check_time(t)?;
     }
-    let array = format!(
-        "{header}#SBATCH --array=0-{last}\n#SBATCH --output={logs}/shard-%a.out\n\
-         # shard $SLURM_ARRAY_TASK_ID of {tasks}: rerunning resumes what it finished\n\
-         set -e\n\
-         exec {exe} run {scenario} {overrides} --shard \"$SLURM_ARRAY_TASK_ID/{tasks}\" \\\n    \
-         --out {shards}/\"$SLURM_ARRAY_TASK_ID\" --threads {cpus} --quiet\n",
-        last = tasks - 1,
-        logs = quote(&slurm_dir.join("logs").display().to_string()),
-        exe = quote(&exe.display().to_string()),
-        scenario = quote(&scenario.display().to_string()),
-        shards = quote(&shards.display().to_string()),
-        cpus = args.cpus_per_task,
-    );
-    let dirs: Vec<String> = (0..tasks)
-        .map(|i| quote(&shards.join(i.to_string()).display().to_string()))
-        .collect();
-    let merge = format!(
-        "#!/bin/bash\n#SBATCH --job-name={name}-merge\n#SBATCH --cpus-per-task=1\n{part}\
-         #SBATCH --output={log}\n\
-         # runs once every array task succeeded\n\
-         set -e\n\
-         exec {exe} merge \\\n    {dirs} \\\n    --out {out}\n",
-        part = args
-            .partition
-            .as_ref()
-            .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n")),
-        log = quote(&slurm_dir.join("logs/merge.out").display().to_string()),
-        exe = quote(&exe.display().to_string()),
-        dirs = dirs.join(" \\\n    "),
-        out = quote(&out.display().to_string()),
-    );
-    let array_path = slurm_dir.join("array.sh");
-    let merge_path = slurm_dir.join("merge.sh");
+    if let Some(p) = &args.partition
+        && (p.is_empty() || p.chars().any(|c| c.is_whitespace() || c == '\''))
+    {
+        return Err(Failure::input(format!(
+            "--partition {p:?}: expected a partition name"
+        )));
+    }
+    Ok(())
+}
 
-    if args.dry_run {
-        println!("# {}\n{array}", array_path.display());
-        println!("# {}\n{merge}", merge_path.display());
+/// The two batch scripts of a submission.
+struct Jobs {
+    tasks: usize,
+    slurm_dir: PathBuf,
+    shards: PathBuf,
+    array_path: PathBuf,
+    array: String,
+    merge_path: PathBuf,
+    merge: String,
+}
+
+impl Jobs {
+    /// The array script (task `i` runs shard `i` of `tasks`) and the merge
+    /// script, for results in `out`.
+    fn write_up(args: &SlurmArgs, name: &str, tasks: usize, out: &Path) -> Result<Self, Failure> {
+        let scenario = absolute(&args.scenario)?;
+        let exe = std::env::current_exe()
+            .map_err(|e| Failure::run(format!("cannot find the discflow program itself: {e}")))?;
+        let slurm_dir = out.join("slurm");
+        let shards = out.join("shards");
+        // the same overrides, in the same order, as the user gave them
+        let mut overrides = Vec::new();
+        for s in &args.common.set {
+            overrides.push(format!("--set {}", quote(s)));
+        }
+        if let Some(n) = args.common.replicas {
+            overrides.push(format!("--replicas {n}"));
+        }
+        let overrides = overrides.join(" ");
+        let name = format!("discflow-{name}");
+        let mut header = format!(
+            "#!/bin/bash\n#SBATCH --job-name={name}\n#SBATCH --cpus-per-task={}\n",
+            args.cpus_per_task
+        );
+        if let Some(p) = &args.partition {
+            header.push_str(&format!("#SBATCH --partition={p}\n"));
+        }
+        if let Some(t) = &args.time {
+            header.push_str(&format!("#SBATCH --time={t}\n"));
+        }
+        let array = format!(
+            "{header}#SBATCH --array=0-{last}\n#SBATCH --output={logs}/shard-%a.out\n\
+             # shard $SLURM_ARRAY_TASK_ID of {tasks}: rerunning resumes what it finished\n\
+             set -e\n\
+             exec {exe} run {scenario} {overrides} --shard \"$SLURM_ARRAY_TASK_ID/{tasks}\" \\\n    \
+             --out {shards}/\"$SLURM_ARRAY_TASK_ID\" --threads {cpus} --quiet\n",
+            last = tasks - 1,
+            logs = quote(&slurm_dir.join("logs").display().to_string()),
+            exe = quote(&exe.display().to_string()),
+            scenario = quote(&scenario.display().to_string()),
+            shards = quote(&shards.display().to_string()),
+            cpus = args.cpus_per_task,
+        );
+        let dirs: Vec<String> = (0..tasks)
+            .map(|i| quote(&shards.join(i.to_string()).display().to_string()))
+            .collect();
+        let merge = format!(
+            "#!/bin/bash\n#SBATCH --job-name={name}-merge\n#SBATCH --cpus-per-task=1\n{part}\
+             #SBATCH --output={log}\n\
+             # runs once every array task succeeded\n\
+             set -e\n\
+             exec {exe} merge \\\n    {dirs} \\\n    --out {out}\n",
+            part = args
+                .partition
+                .as_ref()
+                .map_or(String::new(), |p| format!("#SBATCH --partition={p}\n")),
+            log = quote(&slurm_dir.join("logs/merge.out").display().to_string()),
+            exe = quote(&exe.display().to_string()),
+            dirs = dirs.join(" \\\n    "),
+            out = quote(&out.display().to_string()),
+        );
+        Ok(Self {
+            tasks,
+            array_path: slurm_dir.join("array.sh"),
+            merge_path: slurm_dir.join("merge.sh"),
+            slurm_dir,
+            shards,
+            array,
+            merge,
+        })
+    }
+
+    /// `--dry-run`: the scripts and the commands that would submit them.
+    fn print(&self) {
+        println!("# {}\n{}", self.array_path.display(), self.array);
+        println!("# {}\n{}", self.merge_path.display(), self.merge);
         println!(
             "# submit with:\n#   sbatch --parsable {}\n#   sbatch --parsable --dependency=afterok:<array job id> {}",
-            array_path.display(),
-            merge_path.display()
+            self.array_path.display(),
+            self.merge_path.display()
         );
-        return Ok(());
     }
 
-    std::fs::create_dir_all(slurm_dir.join("logs"))
-        .and_then(|_| std::fs::create_dir_all(&shards))
-        .map_err(|e| {
-            Failure::run(format!(
-                "{}: cannot create the folder: {e}",
-                slurm_dir.display()
-            ))
-        })?;
-    for (path, text) in [(&array_path, &array), (&merge_path, &merge)] {
-        discflow_scenarios::results::write_atomic(path, text.as_bytes())
-            .map_err(|e| Failure::run(format!("{}: {e}", path.display())))?;
+    /// Writes the scripts and submits the array, then the merge after it.
+    fn submit(&self, out: &Path) -> Result<(), Failure> {
+        let slurm_dir = &self.slurm_dir;
+        std::fs::create_dir_all(slurm_dir.join("logs"))
+            .and_then(|_| std::fs::create_dir_all(&self.shards))
+            .map_err(|e| {
+                Failure::run(format!(
+                    "{}: cannot create the folder: {e}",
+                    slurm_dir.display()
+                ))
+            })?;
+        for (path, text) in [
+            (&self.array_path, &self.array),
+            (&self.merge_path, &self.merge),
+        ] {
+            discflow_scenarios::results::write_atomic(path, text.as_bytes())
+                .map_err(|e| Failure::run(format!("{}: {e}", path.display())))?;
+        }
+        let array_id = sbatch(&[&self.array_path.display().to_string()], "the array job")?;
+        let merge_id = sbatch(
+            &[
+                &format!("--dependency=afterok:{array_id}"),
+                &self.merge_path.display().to_string(),
+            ],
+            "the merge job",
+        )?;
+        let tasks = self.tasks;
+        println!(
+            "submitted array job {array_id} ({tasks} task{}) and merge job {merge_id} (runs when every task succeeded)",
+            if tasks == 1 { "" } else { "s" }
+        );
+        println!("watch:   squeue -j {array_id},{merge_id}");
+        println!("logs:    {}", slurm_dir.join("logs").display());
+        println!(
+            "results: {} when job {merge_id} is done",
+            out.join("summary.json").display()
+        );
+        println!(
+            "if a task fails: fix the cause and run the same `discflow slurm` command again; finished shards are not redone"
+        );
+        Ok(())
     }
-    let array_id = sbatch(&[&array_path.display().to_string()], "the array job")?;
-    let merge_id = sbatch(
-        &[
-            &format!("--dependency=afterok:{array_id}"),
-            &merge_path.display().to_string(),
-        ],
-        "the merge job",
-    )?;
-    println!(
-        "submitted array job {array_id} ({tasks} task{}) and merge job {merge_id} (runs when every task succeeded)",
-        if tasks == 1 { "" } else { "s" }
-    );
-    println!("watch:   squeue -j {array_id},{merge_id}");
-    println!("logs:    {}", slurm_dir.join("logs").display());
-    println!(
-        "results: {} when job {merge_id} is done",
-        out.join("summary.json").display()
-    );
-    println!(
-        "if a task fails: fix the cause and run the same `discflow slurm` command again; finished shards are not redone"
-    );
-    Ok(())
 }
 
 /// Runs `sbatch --parsable ARGS` and returns the job id.

@@ -111,19 +111,9 @@ struct FlowFigure<'a> {
 
 impl Figure for FlowFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        let FlowFigure {
-            summary,
-            groups,
-            x_label,
-            y_desc,
-            title,
-            normalized,
-            companions,
-            bounds,
-        } = *self;
-        let (x0, x1, y0, y1) = bounds;
+        let (x0, x1, y0, y1) = self.bounds;
         let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 26))
+            .caption(self.title, (FONT, 26))
             .margin(18)
             .x_label_area_size(52)
             .y_label_area_size(72)
@@ -131,35 +121,15 @@ impl Figure for FlowFigure<'_> {
             .map_err(|e| e.to_string())?;
         chart
             .configure_mesh()
-            .x_desc(x_label)
-            .y_desc(y_desc)
+            .x_desc(self.x_label)
+            .y_desc(self.y_desc)
             .label_style((FONT, 17))
             .axis_desc_style((FONT, 20))
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(|e| e.to_string())?;
-        // shading where the first companion is below J_o (J_i < J_o: paper Fig. 4a)
-        if normalized && !companions.is_empty() {
-            for (k, g) in groups.iter().enumerate() {
-                let curve: Vec<(f64, f64)> = g
-                    .points
-                    .iter()
-                    .filter_map(|(x, i)| {
-                        let c = summary.points[*i].companions.get(&companions[0].0)?;
-                        Some((*x, c.normalized?.mean?))
-                    })
-                    .collect();
-                for (a, b) in below_one(&curve) {
-                    chart
-                        .draw_series(std::iter::once(Rectangle::new(
-                            [(a, y0), (b, y1)],
-                            colour(k).mix(0.10).filled(),
-                        )))
-                        .map_err(|e| e.to_string())?;
-                }
-            }
-        }
-        if normalized {
+        if self.normalized {
+            self.shade_below_one(&mut chart)?;
             chart
                 .draw_series(LineSeries::new(
                     [(x0, 1.0), (x1, 1.0)],
@@ -169,48 +139,8 @@ impl Figure for FlowFigure<'_> {
                 .label("J = J_o")
                 .legend(|(x, y)| PathElement::new([(x, y), (x + 24, y)], BLACK.mix(0.6)));
         }
-        for (k, g) in groups.iter().enumerate() {
-            let c = colour(k);
-            let main: Vec<(f64, MeanErr)> = g
-                .points
-                .iter()
-                .map(|(x, i)| (*x, y_of(&summary.points[*i], normalized)))
-                .collect();
-            let main_name = if normalized { "J_a/J_o" } else { "J" };
-            let label = if g.label.is_empty() {
-                main_name.to_string()
-            } else {
-                format!("{main_name}, {}", g.label)
-            };
-            series(&mut chart, &main, c, false, &label)?;
-            for (name, clabel) in companions {
-                let data: Vec<(f64, MeanErr)> = g
-                    .points
-                    .iter()
-                    .filter_map(|(x, i)| {
-                        let s = summary.points[*i].companions.get(name)?;
-                        Some((
-                            *x,
-                            if normalized {
-                                s.normalized?
-                            } else {
-                                s.flow_rate
-                            },
-                        ))
-                    })
-                    .collect();
-                let clabel = if normalized {
-                    format!("{clabel}/J_o")
-                } else {
-                    clabel.clone()
-                };
-                let label = if g.label.is_empty() {
-                    clabel
-                } else {
-                    format!("{clabel}, {}", g.label)
-                };
-                series(&mut chart, &data, c, true, &label)?;
-            }
+        for (k, g) in self.groups.iter().enumerate() {
+            self.curve(&mut chart, k, g)?;
         }
         chart
             .configure_series_labels()
@@ -220,6 +150,88 @@ impl Figure for FlowFigure<'_> {
             .border_style(BLACK.mix(0.4))
             .draw()
             .map_err(|e| e.to_string())?;
+        Ok(())
+    }
+}
+
+impl FlowFigure<'_> {
+    /// Shading where the first companion is below `J_o` (`J_i < J_o`:
+    /// paper Fig. 4a).
+    fn shade_below_one<'c, DB: DrawingBackend + 'c>(
+        &self,
+        chart: &mut Chart<'c, DB>,
+    ) -> DrawResult {
+        let Some((first, _)) = self.companions.first() else {
+            return Ok(());
+        };
+        let (_, _, y0, y1) = self.bounds;
+        for (k, g) in self.groups.iter().enumerate() {
+            let curve: Vec<(f64, f64)> = g
+                .points
+                .iter()
+                .filter_map(|(x, i)| {
+                    let c = self.summary.points[*i].companions.get(first)?;
+                    Some((*x, c.normalized?.mean?))
+                })
+                .collect();
+            for (a, b) in below_one(&curve) {
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(a, y0), (b, y1)],
+                        colour(k).mix(0.10).filled(),
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Curve `k`: the flow rate, solid, and each companion's, dashed.
+    fn curve<'c, DB: DrawingBackend + 'c>(
+        &self,
+        chart: &mut Chart<'c, DB>,
+        k: usize,
+        g: &Curve,
+    ) -> DrawResult {
+        let (summary, normalized) = (self.summary, self.normalized);
+        let c = colour(k);
+        let labelled = |name: &str| {
+            if g.label.is_empty() {
+                name.to_string()
+            } else {
+                format!("{name}, {}", g.label)
+            }
+        };
+        let main: Vec<(f64, MeanErr)> = g
+            .points
+            .iter()
+            .map(|(x, i)| (*x, y_of(&summary.points[*i], normalized)))
+            .collect();
+        let main_name = if normalized { "J_a/J_o" } else { "J" };
+        series(chart, &main, c, false, &labelled(main_name))?;
+        for (name, clabel) in self.companions {
+            let data: Vec<(f64, MeanErr)> = g
+                .points
+                .iter()
+                .filter_map(|(x, i)| {
+                    let s = summary.points[*i].companions.get(name)?;
+                    Some((
+                        *x,
+                        if normalized {
+                            s.normalized?
+                        } else {
+                            s.flow_rate
+                        },
+                    ))
+                })
+                .collect();
+            let clabel = if normalized {
+                format!("{clabel}/J_o")
+            } else {
+                clabel.clone()
+            };
+            series(chart, &data, c, true, &labelled(&clabel))?;
+        }
         Ok(())
     }
 }
