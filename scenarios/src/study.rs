@@ -795,7 +795,7 @@ replicas = 2
             text.push_str(&format!(
                 "[[boundaries]]\ntype = \"DiscObstacle\"\ndiameter = 0.5\nheight = {}.0\nx = {}.0\n",
                 5 + k,
-                (k % 3) as i32 - 1
+                (k % 3) - 1
             ));
         }
         // "boundaries.2" sorts after "boundaries.10" as text; removing it
