@@ -6,6 +6,7 @@ use discflow::core::{
     AcceptanceRule, Boundary, ContactLaw, Exit, Model, MoveProposal, Observer, Placement,
     Reinjection,
 };
+use hopper_extras as _;
 use uniform_square as _;
 
 fn name_of(kind: PluginKind, example: &str) -> Result<&'static str, toml::de::Error> {

@@ -1,11 +1,16 @@
-//! A move rule from a user's own crate (`tests/plugins/uniform-square`),
-//! named in a scenario file, with no change to any discflow crate.
+//! Plugins from users' own crates, named in scenario files, with no change
+//! to any discflow crate: a move rule (`tests/plugins/uniform-square`), and
+//! a move rule, an observer with its own figure and a curved obstacle
+//! (`tests/plugins/hopper-extras`).
 
-// Linking the crate is what registers its plugins with typetag.
+// Linking the crates is what registers their plugins (typetag, kernels).
+use hopper_extras as _;
 use uniform_square as _;
 
-use discflow::core::{Event, ParticleState};
-use discflow::scenarios::{self, replica};
+use discflow::core::{AcceptanceRule, Event, Model, ParticleState, SimRng, Trial, World, registry};
+use discflow::models::MonteCarlo;
+use discflow::scenarios::{self, ProgressMode, RunOptions, Study, replica, runner};
+use serde::{Deserialize, Serialize};
 
 const SCENARIO: &str = r#"
 name = "user-move"
@@ -102,4 +107,142 @@ fn the_discflow_command_runs_it_when_linked() {
     .unwrap_or_else(|e| panic!("{}", e.message));
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"scenario\": \"user-move\""), "{summary}");
+}
+
+/// An acceptance rule of this test's own, registered for no kernel.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Lenient {}
+
+#[typetag::serde]
+impl AcceptanceRule for Lenient {
+    fn accept(&mut self, trial: &Trial, world: &World, _rng: &mut SimRng) -> bool {
+        !world.trial_overlaps(trial)
+    }
+}
+
+fn monte_carlo(model: &dyn Model) -> MonteCarlo {
+    registry::rebuild(model).expect("a Monte Carlo model")
+}
+
+#[test]
+fn a_registered_pair_runs_compiled_and_an_unregistered_one_says_so() {
+    let loaded = scenarios::load_text("user.toml", SCENARIO, &[]).unwrap();
+    let model = &*loaded.scenario.model;
+    assert!(
+        monte_carlo(model).is_compiled(),
+        "UniformSquare + HardCore is registered"
+    );
+    assert!(model.notes().is_empty());
+    let lenient = SCENARIO.replace(
+        "drift = 0.02 }",
+        "drift = 0.02 }\nacceptance = { type = \"Lenient\" }",
+    );
+    let loaded = scenarios::load_text("user.toml", &lenient, &[]).unwrap();
+    let model = &*loaded.scenario.model;
+    assert!(!monte_carlo(model).is_compiled());
+    let notes = model.notes();
+    assert_eq!(notes.len(), 1);
+    assert!(
+        notes[0].contains("monte_carlo_kernel!(UniformSquare, Lenient)"),
+        "{notes:?}"
+    );
+    // it runs all the same, through virtual calls
+    let mut engine = replica::engine(&loaded, 2).unwrap();
+    engine.advance(200).unwrap();
+    assert!(engine.world.find_overlap().is_none());
+}
+
+const EXTRAS: &str = r#"
+name = "user-extras"
+seed = 9
+
+[[particles]]
+count = 300
+diameter = 1.0
+
+[[boundaries]]
+type = "Hopper"
+height = 40.0
+orifice = 5.0
+top_width = 40.0
+
+[[boundaries]]
+type = "Dome"
+height = 8.0
+radius = 4.0
+half_angle = 1.0
+
+[model]
+type = "MonteCarlo"
+proposal = { type = "DriftedGaussian", sigma = 0.05, drift = 0.015 }
+
+[run]
+warmup = 300
+measure = 1500
+replicas = 2
+
+[[observers]]
+type = "HeightProfile"
+bin = 2.0
+every = 10
+"#;
+
+#[test]
+fn a_proposal_an_observer_with_a_figure_and_a_curved_boundary_from_a_user_crate() {
+    let study = Study::load_text("extras.toml", EXTRAS, &[]).unwrap_or_else(|e| panic!("{e}"));
+    let loaded = &study.runs[0].loaded;
+    assert!(monte_carlo(&*loaded.scenario.model).is_compiled());
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        figures: Some(discflow::figures::draw),
+        ..RunOptions::new(out.path())
+    };
+    let summary = runner::run(&study, &opts).unwrap().unwrap();
+    let point = &summary.points[0];
+    assert!(
+        point.flow_rate.mean.unwrap() > 0.0,
+        "discs leave past the dome"
+    );
+    // the observer's combined profile: about every disc, every observed step
+    let profile = &point.observers["HeightProfile"];
+    let total: f64 = profile["density"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| 2.0 * d.as_f64().unwrap())
+        .sum();
+    assert!(
+        (280.0..=300.0).contains(&total),
+        "{total} discs in the profile"
+    );
+    assert_eq!(
+        profile["observed"],
+        2 * 150,
+        "every = 10 over 1500 cycles, two replicas"
+    );
+    for file in [
+        "height-profile.png",
+        "height-profile.svg",
+        "height-profile.csv",
+    ] {
+        assert!(out.path().join(file).exists(), "{file} missing");
+    }
+    // the dome is on the fast path, hard for the discs and drawn
+    let mut engine = replica::engine(loaded, 4).unwrap();
+    engine.advance(500).unwrap();
+    assert!(engine.world.find_overlap().is_none());
+    assert!(
+        engine.world.scene().pieces().len() >= 3,
+        "the dome is a primitive piece"
+    );
+    let drawn = discflow::figures::snapshot(
+        &engine.world,
+        "dome",
+        discflow::figures::Colouring::Streak,
+        out.path(),
+        "snapshot",
+    )
+    .unwrap();
+    assert_eq!(drawn.len(), 2);
 }

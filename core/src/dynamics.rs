@@ -97,6 +97,13 @@ pub trait Model: Debug + Send + Sync + dyn_clone::DynClone {
         max_diameter
     }
 
+    /// Notes on how this model will run, for `discflow check`: for example
+    /// that its plugins run through virtual calls for want of a registered
+    /// kernel. Default: none.
+    fn notes(&self) -> Vec<String> {
+        Vec::new()
+    }
+
     /// Builds the dynamics of one replica. `recycler` handles the exit and
     /// reinjection of the scenario ([`Recycler::closed`] when nothing can
     /// leave); the dynamics calls it for every particle that leaves.

@@ -35,5 +35,8 @@ pub(super) fn check(args: CheckArgs) -> Result<(), Failure> {
         first.run.measure,
         first.model.info().time_unit
     );
+    for note in first.model.notes() {
+        println!("note: {note}");
+    }
     Ok(())
 }

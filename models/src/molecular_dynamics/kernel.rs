@@ -39,13 +39,23 @@ fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
     )))
 }
 
+/// The integrator of a registered kernel for `model`'s law, if there is one.
+fn compiled(model: &MolecularDynamics, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
+    inventory::iter::<MdKernel>
+        .into_iter()
+        .find_map(|kernel| (kernel.build)(model, recycler))
+}
+
+/// Whether a registered kernel inlines `model`'s law.
+pub(super) fn registered(model: &MolecularDynamics) -> bool {
+    compiled(model, &Recycler::closed()).is_some()
+}
+
 /// The integrator of `model`: a registered kernel's, or the one over the
 /// trait object.
 pub(super) fn build(model: &MolecularDynamics, recycler: Recycler) -> Box<dyn Dynamics> {
-    for kernel in inventory::iter::<MdKernel> {
-        if let Some(dynamics) = (kernel.build)(model, &recycler) {
-            return dynamics;
-        }
+    if let Some(dynamics) = compiled(model, &recycler) {
+        return dynamics;
     }
     Box::new(MdDynamics::<dyn ContactLaw>::new(
         model.contact.clone(),

@@ -98,6 +98,25 @@ impl Model for MolecularDynamics {
     fn build(&self, _world: &World, recycler: Recycler) -> Result<Box<dyn Dynamics>> {
         Ok(kernel::build(self, recycler))
     }
+
+    fn notes(&self) -> Vec<String> {
+        if self.is_compiled() {
+            return Vec::new();
+        }
+        let c = self.contact.typetag_name();
+        vec![format!(
+            "the contact law {c} has no compiled kernel: it runs through a virtual call per contact; \
+             register it with `discflow_models::molecular_dynamics_kernel!({c});` in the crate that defines it"
+        )]
+    }
+}
+
+impl MolecularDynamics {
+    /// Whether a registered kernel inlines this contact law
+    /// ([`crate::molecular_dynamics_kernel!`]).
+    pub fn is_compiled(&self) -> bool {
+        kernel::registered(self)
+    }
 }
 
 inventory::submit! {

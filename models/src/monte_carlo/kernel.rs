@@ -54,12 +54,22 @@ where
     )))
 }
 
+/// The cycle of a registered kernel for `model`'s pair, if there is one.
+fn compiled(model: &MonteCarlo, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
+    inventory::iter::<MonteCarloKernel>
+        .into_iter()
+        .find_map(|kernel| (kernel.build)(model, recycler))
+}
+
+/// Whether a registered kernel runs `model`'s pair.
+pub(super) fn registered(model: &MonteCarlo) -> bool {
+    compiled(model, &Recycler::closed()).is_some()
+}
+
 /// The cycle of `model`: a registered kernel's, or the one over trait objects.
 pub(super) fn build(model: &MonteCarlo, recycler: Recycler) -> Box<dyn Dynamics> {
-    for kernel in inventory::iter::<MonteCarloKernel> {
-        if let Some(dynamics) = (kernel.build)(model, &recycler) {
-            return dynamics;
-        }
+    if let Some(dynamics) = compiled(model, &recycler) {
+        return dynamics;
     }
     Box::new(
         MonteCarloDynamics::<dyn MoveProposal, dyn AcceptanceRule>::new(

@@ -82,6 +82,25 @@ impl Model for MonteCarlo {
     fn build(&self, _world: &World, recycler: Recycler) -> Result<Box<dyn Dynamics>> {
         Ok(kernel::build(self, recycler))
     }
+
+    fn notes(&self) -> Vec<String> {
+        if self.is_compiled() {
+            return Vec::new();
+        }
+        let (p, a) = (self.proposal.typetag_name(), self.acceptance.typetag_name());
+        vec![format!(
+            "the pair ({p}, {a}) has no compiled Monte Carlo kernel: it runs through a virtual call per trial; \
+             register it with `discflow_models::monte_carlo_kernel!({p}, {a});` in the crate that defines them"
+        )]
+    }
+}
+
+impl MonteCarlo {
+    /// Whether a registered kernel runs this (proposal, acceptance) pair in
+    /// a loop compiled for it ([`crate::monte_carlo_kernel!`]).
+    pub fn is_compiled(&self) -> bool {
+        kernel::registered(self)
+    }
 }
 
 inventory::submit! {

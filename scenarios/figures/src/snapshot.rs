@@ -155,7 +155,7 @@ impl Figure for SnapshotFigure<'_> {
                 other => chart
                     .draw_series(LineSeries::new(
                         other
-                            .polyline(per_unit.recip())
+                            .polyline(4.0 / per_unit)
                             .into_iter()
                             .map(|q| (q.x, q.y)),
                         wall,

@@ -4,6 +4,9 @@
 //! this crate is linked into the program.
 //!
 //! This is the crate the README's "Write your own move rule" walks through.
+//! The last line registers the Monte Carlo cycle compiled for this rule
+//! with the built-in hard-core acceptance, so that it runs as fast as the
+//! built-in rules.
 
 use discflow_core::error::{non_negative, positive};
 use discflow_core::{DVec2, FieldError, MoveProposal, PluginInfo, PluginKind, SimRng, World, rng};
@@ -42,3 +45,6 @@ discflow_core::inventory::submit! {
         example: "type = \"UniformSquare\"\nhalf = 0.05\ndrift = 0.01   # optional",
     }
 }
+
+// The cycle compiled for (UniformSquare, HardCore): built-in speed.
+discflow_models::monte_carlo_kernel!(UniformSquare, discflow_models::HardCore);
