@@ -16,7 +16,30 @@ use crate::error::FieldError;
 ///
 /// Fixed objects act as a mirror image of the disc (SPEC §3): the engine
 /// calls the law with the image's overlap `2 delta`, `d_ij = d_i` and
-/// `v_n = 2 v_i · n`. Called for every touching pair every step: keep it lean.
+/// `v_n = 2 v_i · n`. Called for every touching pair every step: keep it
+/// lean, and register it with `discflow_models::molecular_dynamics_kernel!`
+/// so that it is inlined into the force loop.
+///
+/// ```
+/// use discflow_core::ContactLaw;
+/// use serde::{Deserialize, Serialize};
+///
+/// /// A Hertzian spring, `k δ^{3/2} / d_ij²`, with normal damping.
+/// #[derive(Debug, Clone, Serialize, Deserialize)]
+/// #[serde(deny_unknown_fields)]
+/// struct Hertz { stiffness: f64, damping: f64 }
+///
+/// #[typetag::serde]
+/// impl ContactLaw for Hertz {
+///     fn normal_force(&self, delta: f64, d_ij: f64, v_n: f64, damping_scale: f64) -> f64 {
+///         self.stiffness * delta.powf(1.5) / (d_ij * d_ij) - self.damping * damping_scale * v_n
+///     }
+/// }
+///
+/// let law = Hertz { stiffness: 1.0, damping: 0.0 };
+/// assert!((law.normal_force(0.04, 1.0, 0.0, 1.0) - 0.008).abs() < 1e-15);
+/// assert!(law.normal_force(0.04, 1.0, -1.0, 1.0) == law.normal_force(0.04, 1.0, 0.0, 1.0));
+/// ```
 #[typetag::serde(tag = "type")]
 pub trait ContactLaw: Debug + Send + Sync + dyn_clone::DynClone {
     /// Force on `i` along `n`.

@@ -12,7 +12,34 @@ use crate::world::World;
 /// grid) and diameters, masses and groups set; `place` activates every
 /// particle with [`World::activate`] (and may set velocities), drawing
 /// randomness only from `rng`. When the particles do not fit it returns an
-/// error that says how many did.
+/// error that says how many did — never loops forever.
+///
+/// ```
+/// use discflow_core::{DVec2, FieldError, Placement, SimRng, World};
+/// use serde::{Deserialize, Serialize};
+///
+/// /// One column of discs up the axis, touching, from `y = bottom`.
+/// #[derive(Debug, Clone, Serialize, Deserialize)]
+/// struct Column { bottom: f64 }
+///
+/// #[typetag::serde]
+/// impl Placement for Column {
+///     fn place(&self, world: &mut World, _rng: &mut SimRng) -> Result<(), FieldError> {
+///         let mut y = self.bottom;
+///         for i in 0..world.len() {
+///             let r = world.particles().radius[i];
+///             let p = DVec2::new(0.0, y + r);
+///             if world.overlaps(i, p) {
+///                 return Err(FieldError::new("particles", format!("only {i} discs fit in the column")));
+///             }
+///             world.activate(i, p);
+///             y += 2.0 * r;
+///         }
+///         Ok(())
+///     }
+/// }
+/// # let _ = Column { bottom: 0.0 };
+/// ```
 #[typetag::serde(tag = "type")]
 pub trait Placement: Debug + Send + Sync + dyn_clone::DynClone {
     /// Places every particle.

@@ -16,7 +16,35 @@ use crate::world::World;
 /// and, while it waits outside, again at the start of later steps. It
 /// returns where the particle re-enters, or `None` when there is no room
 /// now; it must not return a position that overlaps anything if the model
-/// is hard-core (check with [`World::overlaps`]).
+/// is hard-core (check with [`World::overlaps`]). Randomness comes from
+/// `rng` only; any state is derived in [`Reinjection::setup`] (checkpoints
+/// do not save it).
+///
+/// ```
+/// use discflow_core::{DVec2, FieldError, Reinjection, Scene, SimRng, World};
+/// use serde::{Deserialize, Serialize};
+///
+/// /// Back in at the middle of the top border, or wait.
+/// #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+/// struct TopCentre {
+///     #[serde(skip)]
+///     spot: Option<DVec2>,
+/// }
+///
+/// #[typetag::serde]
+/// impl Reinjection for TopCentre {
+///     fn setup(&mut self, scene: &Scene) -> Result<(), FieldError> {
+///         let c = scene.container().ok_or_else(|| FieldError::new("", "needs a container"))?;
+///         self.spot = Some(DVec2::new(c.centre_x, c.top));
+///         Ok(())
+///     }
+///     fn reinject(&mut self, i: usize, world: &World, _rng: &mut SimRng) -> Option<DVec2> {
+///         let p = self.spot? - DVec2::new(0.0, world.particles().radius[i]);
+///         (!world.overlaps(i, p)).then_some(p)
+///     }
+/// }
+/// # let _ = TopCentre::default();
+/// ```
 #[typetag::serde(tag = "type")]
 pub trait Reinjection: Debug + Send + Sync + dyn_clone::DynClone {
     /// Called once per replica, before the first step, with the geometry

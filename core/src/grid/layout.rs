@@ -48,7 +48,7 @@ pub const MAX_CELLS: i64 = 1 << 20;
 /// A uniform grid of cells over an area: cells of side at least the
 /// requested size that tile the area exactly, numbered row by row.
 ///
-/// Points outside the area belong to the border cells ([`GridLayout::clamp`]);
+/// Points outside the area belong to the border cells;
 /// in a periodic layout they wrap around instead.
 ///
 /// ```
