@@ -139,15 +139,7 @@ fn md_hopper_long_run_conserves_n_and_its_forces_match_a_brute_force_loop() {
     let faster = scenarios::Override::parse("model.dt=0.01").unwrap();
     let loaded = scenarios::load_text("md.toml", text, &[faster]).unwrap();
     let mut e = replica::engine(&loaded, 8).unwrap();
-    let mut egress = 0;
-    for _ in 0..150_000 {
-        egress += e
-            .step_once()
-            .unwrap()
-            .iter()
-            .filter(|x| matches!(x, Event::Egress { .. }))
-            .count();
-    }
+    let egress = egress_over(&mut e, 150_000);
     let p = e.world.particles();
     assert!(egress > 50, "{egress} egress");
     assert_eq!(p.len(), 2048);
@@ -164,9 +156,33 @@ fn md_hopper_long_run_conserves_n_and_its_forces_match_a_brute_force_loop() {
         assert!(x.x.abs() < 41.5 && x.y > -1.0, "escaped to {x}");
     }
 
-    // the Verlet list and the cell lists give the forces of a brute-force loop
+    let touching = forces_match_brute_force(&loaded, &e.world);
+    assert!(
+        touching > 1000,
+        "only {touching} discs in contact: the test proves little"
+    );
+}
+
+/// Egress events over `steps` steps.
+fn egress_over(e: &mut Engine, steps: u64) -> usize {
+    let mut egress = 0;
+    for _ in 0..steps {
+        egress += e
+            .step_once()
+            .unwrap()
+            .iter()
+            .filter(|x| matches!(x, Event::Egress { .. }))
+            .count();
+    }
+    egress
+}
+
+/// The Verlet list and the cell lists give the forces of a brute-force
+/// loop over every pair and every wall piece; returns how many discs touch
+/// something.
+fn forces_match_brute_force(loaded: &scenarios::LoadedScenario, w: &World) -> usize {
     let md: MolecularDynamics = registry::rebuild(&*loaded.scenario.model).unwrap();
-    let mut world = e.world.clone();
+    let mut world = w.clone();
     let fast = list_accelerations(&mut world, &md);
     let brute = brute_force_accelerations(&world, md.contact.as_ref(), md.gravity);
     let mut touching = 0;
@@ -174,10 +190,7 @@ fn md_hopper_long_run_conserves_n_and_its_forces_match_a_brute_force_loop() {
         assert!((*a - *b).length() < 1e-12, "particle {i}: {a} vs {b}");
         touching += ((*b - DVec2::new(0.0, -md.gravity)).length() > 1e-9) as usize;
     }
-    assert!(
-        touching > 1000,
-        "only {touching} discs in contact: the test proves little"
-    );
+    touching
 }
 
 #[test]
@@ -219,26 +232,12 @@ fn md_in_a_funnel_with_curved_shoulders_conserves_n_and_its_wall_forces_match() 
     let loaded =
         scenarios::load_text("funnel.toml", text, &overrides).unwrap_or_else(|e| panic!("{e}"));
     let mut e = replica::engine(&loaded, 3).unwrap();
-    let mut egress = 0;
-    for _ in 0..30_000 {
-        egress += e
-            .step_once()
-            .unwrap()
-            .iter()
-            .filter(|x| matches!(x, Event::Egress { .. }))
-            .count();
-    }
+    let egress = egress_over(&mut e, 30_000);
     let p = e.world.particles();
     assert!(egress > 20, "{egress} egress");
     assert_eq!(p.active_count(), 300);
     for x in &p.position {
         assert!(x.x.abs() < 20.5 && x.y > -1.0, "escaped to {x}");
     }
-    let md: MolecularDynamics = registry::rebuild(&*loaded.scenario.model).unwrap();
-    let mut world = e.world.clone();
-    let fast = list_accelerations(&mut world, &md);
-    let brute = brute_force_accelerations(&world, md.contact.as_ref(), md.gravity);
-    for (i, (a, b)) in fast.iter().zip(&brute).enumerate() {
-        assert!((*a - *b).length() < 1e-12, "particle {i}: {a} vs {b}");
-    }
+    assert!(forces_match_brute_force(&loaded, &e.world) > 100);
 }

@@ -152,40 +152,7 @@ fn a_registered_pair_runs_compiled_and_an_unregistered_one_says_so() {
     assert!(engine.world.find_overlap().is_none());
 }
 
-const EXTRAS: &str = r#"
-name = "user-extras"
-seed = 9
-
-[[particles]]
-count = 300
-diameter = 1.0
-
-[[boundaries]]
-type = "Hopper"
-height = 40.0
-orifice = 5.0
-top_width = 40.0
-
-[[boundaries]]
-type = "Dome"
-height = 8.0
-radius = 4.0
-half_angle = 1.0
-
-[model]
-type = "MonteCarlo"
-proposal = { type = "DriftedGaussian", sigma = 0.05, drift = 0.015 }
-
-[run]
-warmup = 300
-measure = 1500
-replicas = 2
-
-[[observers]]
-type = "HeightProfile"
-bin = 2.0
-every = 10
-"#;
+const EXTRAS: &str = include_str!("plugins/hopper-extras/dome-hopper.toml");
 
 #[test]
 fn a_proposal_an_observer_with_a_figure_and_a_curved_boundary_from_a_user_crate() {

@@ -211,18 +211,19 @@ impl Scene {
     /// and not at all when the disc touches a face beside it, so a disc
     /// sliding over a joint feels one wall, as on a single piece.
     #[inline]
-    pub fn contacts(&self, p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
-        for piece in self.pieces_near(p) {
-            if let Some(s) = self.touch(piece, p, r) {
-                f(s, piece.damping);
-            }
-        }
+    pub fn contacts(&self, p: DVec2, r: f64, f: impl FnMut(Surface, f64)) {
+        self.contacts_among(self.pieces_near(p), p, r, f);
     }
 
     /// [`Scene::contacts`] over every piece, without the cell lists (for
     /// tests).
-    pub fn contacts_brute(&self, p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
-        for piece in &self.all {
+    pub fn contacts_brute(&self, p: DVec2, r: f64, f: impl FnMut(Surface, f64)) {
+        self.contacts_among(&self.all, p, r, f);
+    }
+
+    #[inline(always)]
+    fn contacts_among(&self, pieces: &[Piece], p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
+        for piece in pieces {
             if let Some(s) = self.touch(piece, p, r) {
                 f(s, piece.damping);
             }

@@ -19,6 +19,7 @@
 pub mod from_file;
 pub mod gaussian_tetris;
 pub mod hard_core;
+mod kernel;
 pub mod lattice;
 pub mod linear_spring_dashpot;
 pub mod molecular_dynamics;

@@ -2,11 +2,12 @@
 //! the Monte Carlo kernels ([`crate::monte_carlo::MonteCarloKernel`]), for
 //! the one plugin in the MD force loop.
 
-use discflow_core::{ContactLaw, Dynamics, Recycler, inventory, registry};
+use discflow_core::{ContactLaw, Dynamics, Recycler, inventory};
 use serde::de::DeserializeOwned;
 
 use super::{MdDynamics, MolecularDynamics};
 use crate::LinearSpringDashpot;
+use crate::kernel::{Kernel, compiled, concrete};
 
 /// A registered contact law: builds its monomorphised integrator when a
 /// scenario's law is of its type. Register one with
@@ -26,12 +27,19 @@ impl MdKernel {
     }
 }
 
+impl Kernel for MdKernel {
+    type Model = MolecularDynamics;
+    fn build(&self, model: &MolecularDynamics, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
+        (self.build)(model, recycler)
+    }
+}
+
 fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
     model: &MolecularDynamics,
     recycler: &Recycler,
 ) -> Option<Box<dyn Dynamics>> {
-    let law: C = registry::rebuild(&*model.contact)
-        .filter(|c: &C| c.typetag_name() == model.contact.typetag_name())?;
+    let c = &*model.contact;
+    let law: C = concrete(c, c.typetag_name(), C::typetag_name)?;
     Some(Box::new(MdDynamics::new(
         Box::new(law),
         model,
@@ -39,22 +47,15 @@ fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
     )))
 }
 
-/// The integrator of a registered kernel for `model`'s law, if there is one.
-fn compiled(model: &MolecularDynamics, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
-    inventory::iter::<MdKernel>
-        .into_iter()
-        .find_map(|kernel| (kernel.build)(model, recycler))
-}
-
 /// Whether a registered kernel inlines `model`'s law.
 pub(super) fn registered(model: &MolecularDynamics) -> bool {
-    compiled(model, &Recycler::closed()).is_some()
+    compiled::<MdKernel>(model, &Recycler::closed()).is_some()
 }
 
 /// The integrator of `model`: a registered kernel's, or the one over the
 /// trait object.
 pub(super) fn build(model: &MolecularDynamics, recycler: Recycler) -> Box<dyn Dynamics> {
-    if let Some(dynamics) = compiled(model, &recycler) {
+    if let Some(dynamics) = compiled::<MdKernel>(model, &recycler) {
         return dynamics;
     }
     Box::new(MdDynamics::<dyn ContactLaw>::new(

@@ -9,10 +9,11 @@
 //! ([`registry::rebuild`]), once per replica, with no downcast. Any other
 //! pair runs through the same loop over the trait objects.
 
-use discflow_core::{AcceptanceRule, Dynamics, MoveProposal, Recycler, inventory, registry};
+use discflow_core::{AcceptanceRule, Dynamics, MoveProposal, Recycler, inventory};
 use serde::de::DeserializeOwned;
 
 use super::{MonteCarlo, MonteCarloDynamics};
+use crate::kernel::{Kernel, compiled, concrete};
 use crate::{GaussianTetris, HardCore, UniformDisc};
 
 /// A registered (proposal, acceptance) pair: builds its monomorphised
@@ -37,16 +38,22 @@ impl MonteCarloKernel {
     }
 }
 
+impl Kernel for MonteCarloKernel {
+    type Model = MonteCarlo;
+    fn build(&self, model: &MonteCarlo, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
+        (self.build)(model, recycler)
+    }
+}
+
 /// The cycle for `P` and `A`, if the model's plugins are of those types.
 fn build_pair<P, A>(model: &MonteCarlo, recycler: &Recycler) -> Option<Box<dyn Dynamics>>
 where
     P: MoveProposal + DeserializeOwned + 'static,
     A: AcceptanceRule + DeserializeOwned + 'static,
 {
-    let proposal: P = registry::rebuild(&*model.proposal)
-        .filter(|p: &P| p.typetag_name() == model.proposal.typetag_name())?;
-    let acceptance: A = registry::rebuild(&*model.acceptance)
-        .filter(|a: &A| a.typetag_name() == model.acceptance.typetag_name())?;
+    let (p, a) = (&*model.proposal, &*model.acceptance);
+    let proposal: P = concrete(p, p.typetag_name(), P::typetag_name)?;
+    let acceptance: A = concrete(a, a.typetag_name(), A::typetag_name)?;
     Some(Box::new(MonteCarloDynamics::new(
         Box::new(proposal),
         Box::new(acceptance),
@@ -54,21 +61,14 @@ where
     )))
 }
 
-/// The cycle of a registered kernel for `model`'s pair, if there is one.
-fn compiled(model: &MonteCarlo, recycler: &Recycler) -> Option<Box<dyn Dynamics>> {
-    inventory::iter::<MonteCarloKernel>
-        .into_iter()
-        .find_map(|kernel| (kernel.build)(model, recycler))
-}
-
 /// Whether a registered kernel runs `model`'s pair.
 pub(super) fn registered(model: &MonteCarlo) -> bool {
-    compiled(model, &Recycler::closed()).is_some()
+    compiled::<MonteCarloKernel>(model, &Recycler::closed()).is_some()
 }
 
 /// The cycle of `model`: a registered kernel's, or the one over trait objects.
 pub(super) fn build(model: &MonteCarlo, recycler: Recycler) -> Box<dyn Dynamics> {
-    if let Some(dynamics) = compiled(model, &recycler) {
+    if let Some(dynamics) = compiled::<MonteCarloKernel>(model, &recycler) {
         return dynamics;
     }
     Box::new(

@@ -102,15 +102,8 @@ struct SnapshotFigure<'a> {
 
 impl Figure for SnapshotFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
-        let SnapshotFigure {
-            world,
-            title,
-            colouring,
-            lo,
-            hi,
-            scale,
-            plot_px,
-        } = *self;
+        let (world, title, colouring) = (self.world, self.title, self.colouring);
+        let (lo, hi, scale, plot_px) = (self.lo, self.hi, self.scale, self.plot_px);
         let scene = world.scene();
         let p = world.particles();
         // discs outside the frame (MD discs in flight above the top) are
