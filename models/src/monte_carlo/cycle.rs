@@ -112,12 +112,12 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             if may_skip && self.skip[i] >= cycle {
                 continue;
             }
-            let to = world.position(i) + self.proposal.propose(i, world, rng);
-            let trial = world.trial(i, to);
+            let step = self.proposal.propose(i, world, rng);
+            let trial = world.trial_step(i, step);
             if self.acceptance.accept(&trial, world, rng) {
                 world.apply(&trial);
                 world.particles_mut().record_accepted(i);
-                if self.recycler.has_left(to) {
+                if self.recycler.has_left(trial.to()) {
                     let back = self.recycler.recycle(i, world, rng, events);
                     self.skip[i] = if back { cycle } else { u64::MAX };
                 }
