@@ -74,3 +74,37 @@ fn every_thins_the_sampling_of_an_observer() {
         "observing never changes the run"
     );
 }
+
+#[test]
+fn figures_count_time_in_the_model_s_steps() {
+    // the funnel example as soft discs, two points: EgressIntervals' CCDF
+    // measures its lapses in MD time steps, and says so
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/examples/funnel-neck.toml");
+    let sets = [
+        "model={type=\"MolecularDynamics\", dt=0.01, gravity=1e-3, contact={type=\"LinearSpringDashpot\", damping=0.5}}",
+        "boundaries.0.guard=inf",
+        "run.warmup=100",
+        "run.measure=100",
+        "run.replicas=1",
+        "observers.0={type=\"EgressIntervals\"}",
+        "sweep={\"model.gravity\"=[1e-3, 2e-3]}",
+    ];
+    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        figures: Some(discflow::figures::draw),
+        ..RunOptions::new(out.path())
+    };
+    runner::run(&study, &opts).unwrap();
+    let svg = std::fs::read_to_string(out.path().join("ccdf-egress-intervals.svg")).unwrap();
+    assert!(
+        svg.contains("τ (time steps)"),
+        "the axis says what τ counts"
+    );
+    assert!(!svg.contains("cycles"));
+    let flow = std::fs::read_to_string(out.path().join("flow.svg")).unwrap();
+    assert!(flow.contains("per time unit"), "J is per unit of MD time");
+}

@@ -198,7 +198,7 @@ fn snapshot_draws_the_hopper() {
         &[
             "snapshot",
             small.to_str().unwrap(),
-            "--cycles",
+            "--steps",
             "200",
             "--out",
             "pic",

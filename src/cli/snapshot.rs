@@ -15,8 +15,8 @@ pub(super) struct SnapshotArgs {
     scenario: Option<PathBuf>,
     /// Steps (cycles, or MD time steps) to run before drawing (default: the
     /// scenario's run.warmup). MD discs are coloured by speed.
-    #[arg(long, value_name = "N")]
-    cycles: Option<u64>,
+    #[arg(long, alias = "cycles", value_name = "N")]
+    steps: Option<u64>,
     /// Output folder (default: results/<name>/); writes snapshot.png and snapshot.svg.
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -26,11 +26,11 @@ pub(super) struct SnapshotArgs {
 
 pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
     let loaded = args.common.system(args.scenario.as_deref(), "quickstart")?;
-    let cycles = args.cycles.unwrap_or(loaded.plan.warmup);
+    let steps = args.steps.unwrap_or(loaded.plan.warmup);
     let seed = run_seed(loaded.scenario.seed, 0, 0);
     let mut engine = replica::engine(&loaded, seed)
         .map_err(|e| Failure::input(format!("{}: {e}", loaded.source.file)))?;
-    engine.advance(cycles).map_err(Failure::run)?;
+    engine.advance(steps).map_err(Failure::run)?;
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(&loaded.scenario.name));
@@ -45,10 +45,10 @@ pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
         format!(
             "{} at t = {}",
             loaded.scenario.name,
-            cycles as f64 * loaded.plan.step_time
+            steps as f64 * loaded.plan.step_time
         )
     } else {
-        format!("{} after {cycles} {}", loaded.scenario.name, info.steps)
+        format!("{} after {steps} {}", loaded.scenario.name, info.steps)
     };
     let colouring = if info.inertial {
         plot::Colouring::Speed
