@@ -112,8 +112,10 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             if may_skip && self.skip[i] >= cycle {
                 continue;
             }
-            let step = self.proposal.propose(i, world, rng);
-            let trial = world.trial_step(i, step);
+            // the position is read before the proposal is drawn, so that
+            // its load overlaps the proposal's arithmetic
+            let from = world.position(i);
+            let trial = world.trial(i, from + self.proposal.propose(i, world, rng));
             if self.acceptance.accept(&trial, world, rng) {
                 world.apply(&trial);
                 world.particles_mut().record_accepted(i);
