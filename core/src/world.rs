@@ -101,15 +101,6 @@ impl World {
         Trial::new(i, self.particles.position[i], to, cell)
     }
 
-    /// A trial move of particle `i` by `step` (a proposal's displacement),
-    /// located in the grid.
-    #[inline(always)]
-    pub fn trial_step(&self, i: usize, step: DVec2) -> Trial {
-        let from = self.particles.position[i];
-        let to = from + step;
-        Trial::new(i, from, to, self.grid.layout().raw_coords(to))
-    }
-
     /// Whether the trial's particle, at its trial position, would overlap a
     /// boundary or another active particle (SPEC §1 overlap rule).
     #[inline(always)]
