@@ -24,31 +24,42 @@ pub enum Shape {
     Custom(u32),
 }
 
-/// One piece of a boundary surface, with its boundary's contact damping
-/// factor (molecular dynamics; 1 for walls, 50 for the paper's lid), and
-/// its joints with the pieces before and after it on the same path.
+/// One piece of a boundary surface: its shape, its boundary, and its joints
+/// with the pieces before and after it on the same path. Kept to nine
+/// words: the overlap test walks the pieces of a cell on every trial near
+/// a wall.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Piece {
     /// Its shape.
     pub shape: Shape,
-    /// Multiplies the contact law's damping.
-    pub damping: f64,
+    /// Its boundary (index in [`Scene::boundaries`]).
+    boundary: u16,
     /// Whether its start is the end of the piece before it on one path
     /// (that piece owns the joint).
     joined_before: bool,
     /// The piece (index in [`Scene::pieces`]) that continues its path from
-    /// its end, if any.
-    next: Option<u32>,
+    /// its end; `NO_PIECE` if none.
+    next: u32,
 }
 
+const NO_PIECE: u32 = u32::MAX;
+
+/// The most boundaries a scene has.
+pub const MAX_BOUNDARIES: usize = u16::MAX as usize;
+
 impl Piece {
-    fn new(shape: Shape, damping: f64) -> Self {
+    fn new(shape: Shape, boundary: usize) -> Self {
         Self {
             shape,
-            damping,
+            boundary: boundary as u16,
             joined_before: false,
-            next: None,
+            next: NO_PIECE,
         }
+    }
+
+    /// The index of its boundary in [`Scene::boundaries`].
+    pub fn boundary(&self) -> usize {
+        self.boundary as usize
     }
 }
 
@@ -61,6 +72,8 @@ pub struct Scene {
     periodic: Option<Aabb>,
     layout: GridLayout,
     max_radius: f64,
+    /// Each boundary's factor on the contact damping.
+    damping: Vec<f64>,
     all: Vec<Piece>,
     cell_start: Vec<u32>,
     cell_pieces: Vec<Piece>,
@@ -80,6 +93,15 @@ impl Scene {
         max_diameter: f64,
         cell: f64,
     ) -> Result<Self, FieldError> {
+        if boundaries.len() > MAX_BOUNDARIES {
+            return Err(FieldError::new(
+                "boundaries",
+                format!(
+                    "expected at most {MAX_BOUNDARIES} boundaries, got {}",
+                    boundaries.len()
+                ),
+            ));
+        }
         for (i, b) in boundaries.iter().enumerate() {
             b.validate()
                 .map_err(|e| e.within(format!("boundaries.{i}")))?;
@@ -104,6 +126,7 @@ impl Scene {
         let (cell_start, cell_pieces) = cell_lists(&layout, &all, &boundaries, max_radius);
         Ok(Scene {
             container: container.map(|(c, _)| c),
+            damping: boundaries.iter().map(|b| b.damping()).collect(),
             boundaries,
             area,
             periodic,
@@ -225,7 +248,7 @@ impl Scene {
     fn contacts_among(&self, pieces: &[Piece], p: DVec2, r: f64, mut f: impl FnMut(Surface, f64)) {
         for piece in pieces {
             if let Some(s) = self.touch(piece, p, r) {
-                f(s, piece.damping);
+                f(s, self.damping[piece.boundary()]);
             }
         }
     }
@@ -241,10 +264,10 @@ impl Scene {
         if s.distance.is_nan() || s.distance >= r {
             return None;
         }
-        match (foot, piece.next) {
-            (Foot::Start, _) if piece.joined_before => None,
-            (Foot::End, Some(next)) => {
-                let beside = match &self.all[next as usize].shape {
+        match foot {
+            Foot::Start if piece.joined_before => None,
+            Foot::End if piece.next != NO_PIECE => {
+                let beside = match &self.all[piece.next as usize].shape {
                     Shape::Primitive(prim) => {
                         let (t, foot) = prim.contact(p);
                         foot == Foot::Inside && t.distance < r
@@ -382,18 +405,17 @@ fn find_periodic(boundaries: &[Box<dyn Boundary>]) -> Result<Option<(usize, Aabb
 fn pieces(boundaries: &[Box<dyn Boundary>]) -> Vec<Piece> {
     let mut all = Vec::new();
     for (i, b) in boundaries.iter().enumerate() {
-        let damping = b.damping();
         match b.primitives() {
             Some(prims) => {
                 let first = all.len();
                 all.extend(
                     prims
                         .into_iter()
-                        .map(|p| Piece::new(Shape::Primitive(p), damping)),
+                        .map(|p| Piece::new(Shape::Primitive(p), i)),
                 );
                 join_paths(&mut all[first..], first);
             }
-            None => all.push(Piece::new(Shape::Custom(i as u32), damping)),
+            None => all.push(Piece::new(Shape::Custom(i as u32), i)),
         }
     }
     all
@@ -414,7 +436,7 @@ fn join_paths(pieces: &mut [Piece], base: usize) {
         let next = pieces.get(k + 1).and_then(ends);
         match (this, next) {
             (Some((_, end)), Some((start, _))) if meet(end, start) => {
-                pieces[k].next = Some((base + k + 1) as u32);
+                pieces[k].next = (base + k + 1) as u32;
                 pieces[k + 1].joined_before = true;
             }
             _ => {
@@ -424,7 +446,7 @@ fn join_paths(pieces: &mut [Piece], base: usize) {
                     && k > run
                     && meet(end, start)
                 {
-                    pieces[k].next = Some((base + run) as u32);
+                    pieces[k].next = (base + run) as u32;
                     pieces[run].joined_before = true;
                 }
                 run = k + 1;
@@ -497,6 +519,14 @@ mod tests {
         scene.contacts_brute(p, 0.5, |s, _| brute.push(s.distance));
         assert_eq!(out, brute, "cell lists and all pieces agree");
         out
+    }
+
+    #[test]
+    fn pieces_stay_small() {
+        // the Monte Carlo overlap test walks a cell's pieces on every trial
+        // near a wall: an arc is no larger than a segment, a piece nine words
+        assert_eq!(std::mem::size_of::<Primitive>(), 64);
+        assert_eq!(std::mem::size_of::<Piece>(), 72);
     }
 
     #[test]

@@ -4,17 +4,6 @@ use glam::DVec2;
 
 use super::{Aabb, Foot, Surface};
 
-/// How much of its circle an arc covers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Span {
-    /// At most half a turn.
-    Narrow,
-    /// More than half a turn, less than a whole one.
-    Wide,
-    /// The whole circle (a ring wall).
-    Full,
-}
-
 /// A wall along part of the circle of `radius` around `centre`, from its
 /// start to its end counter-clockwise. Its distance is unsigned, like a
 /// segment's: to the arc where the point's direction from the centre falls
@@ -34,16 +23,26 @@ enum Span {
 pub struct Arc {
     /// Centre of the circle.
     pub centre: DVec2,
-    /// Its radius.
-    pub radius: f64,
+    /// Its radius, negative when the arc was given clockwise (its path then
+    /// runs from its last point to its first): the flag costs no space, so
+    /// an arc is no larger than a segment in the scene's cell lists.
+    signed_radius: f64,
     /// Unit vector from the centre to the start.
     start: DVec2,
-    /// Unit vector from the centre to the end.
+    /// Unit vector from the centre to the end; equal to `start` for the
+    /// whole circle.
     end: DVec2,
-    span: Span,
-    /// Whether it was given clockwise: its path runs from its last point
-    /// to its first.
-    clockwise: bool,
+}
+
+/// How much of its circle an arc covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Span {
+    /// At most half a turn.
+    Narrow,
+    /// More than half a turn, less than a whole one.
+    Wide,
+    /// The whole circle (a ring wall).
+    Full,
 }
 
 /// The z component of `a × b`.
@@ -55,7 +54,7 @@ fn cross(a: DVec2, b: DVec2) -> f64 {
 impl Arc {
     /// The arc from the angle `start` through `sweep` radians around
     /// `centre` (negative `sweep`: clockwise; `|sweep| >= 2π`: the whole
-    /// circle).
+    /// circle; a path never makes a zero sweep, which would be one too).
     pub fn new(centre: DVec2, radius: f64, start: f64, sweep: f64) -> Self {
         let clockwise = sweep < 0.0;
         let (from, sweep) = if clockwise {
@@ -63,32 +62,46 @@ impl Arc {
         } else {
             (start, sweep)
         };
-        let tau = std::f64::consts::TAU;
-        let span = if sweep >= tau {
-            Span::Full
-        } else if sweep > std::f64::consts::PI {
-            Span::Wide
-        } else {
-            Span::Narrow
-        };
-        let to = if span == Span::Full {
+        let to = if sweep >= std::f64::consts::TAU {
             from
         } else {
             from + sweep
         };
         Self {
             centre,
-            radius,
+            signed_radius: if clockwise { -radius } else { radius },
             start: DVec2::new(from.cos(), from.sin()),
             end: DVec2::new(to.cos(), to.sin()),
-            span,
-            clockwise,
+        }
+    }
+
+    /// Its radius.
+    #[inline(always)]
+    pub fn radius(&self) -> f64 {
+        self.signed_radius.abs()
+    }
+
+    #[inline(always)]
+    fn clockwise(&self) -> bool {
+        self.signed_radius < 0.0
+    }
+
+    /// How much of the circle it covers: the whole (its ends coincide), at
+    /// most half (the end lies counter-clockwise of the start), or more.
+    #[inline(always)]
+    fn span(&self) -> Span {
+        if self.end == self.start {
+            Span::Full
+        } else if cross(self.start, self.end) >= 0.0 {
+            Span::Narrow
+        } else {
+            Span::Wide
         }
     }
 
     /// Where its path starts and ends, in the direction it was given.
     pub fn path_ends(&self) -> (DVec2, DVec2) {
-        if self.clockwise {
+        if self.clockwise() {
             (self.last(), self.first())
         } else {
             (self.first(), self.last())
@@ -97,12 +110,12 @@ impl Arc {
 
     /// Its first point, counter-clockwise.
     pub fn first(&self) -> DVec2 {
-        self.centre + self.radius * self.start
+        self.centre + self.radius() * self.start
     }
 
     /// Its last point, counter-clockwise.
     pub fn last(&self) -> DVec2 {
-        self.centre + self.radius * self.end
+        self.centre + self.radius() * self.end
     }
 
     /// The angle of its first point.
@@ -113,7 +126,7 @@ impl Arc {
     /// The angle it turns through, counter-clockwise, in `(0, 2π]`.
     pub fn sweep(&self) -> f64 {
         let tau = std::f64::consts::TAU;
-        if self.span == Span::Full {
+        if self.span() == Span::Full {
             return tau;
         }
         let a = self.end.y.atan2(self.end.x) - self.start_angle();
@@ -124,7 +137,7 @@ impl Arc {
     /// the arc's angular range.
     #[inline(always)]
     fn spans(&self, u: DVec2) -> bool {
-        match self.span {
+        match self.span() {
             Span::Narrow => cross(self.start, u) >= 0.0 && cross(u, self.end) >= 0.0,
             Span::Wide => !(cross(self.end, u) > 0.0 && cross(u, self.start) > 0.0),
             Span::Full => true,
@@ -138,7 +151,8 @@ impl Arc {
         let d = p - self.centre;
         if self.spans(d) {
             let d2 = d.length_squared();
-            let (outer, inner) = (self.radius + r, self.radius - r);
+            let radius = self.radius();
+            let (outer, inner) = (radius + r, radius - r);
             d2 < outer * outer && (inner < 0.0 || d2 > inner * inner)
         } else {
             (p - self.first()).length_squared() < r * r
@@ -158,7 +172,7 @@ impl Arc {
         if self.spans(d) {
             let len = d.length();
             let radial = if len > 0.0 { d / len } else { self.start };
-            let gap = len - self.radius;
+            let gap = len - self.radius();
             let surface = Surface {
                 distance: gap.abs(),
                 normal: if gap < 0.0 { -radial } else { radial },
@@ -181,7 +195,7 @@ impl Arc {
                 (q - self.centre).normalize_or(DVec2::Y)
             },
         };
-        let foot = if first != self.clockwise {
+        let foot = if first != self.clockwise() {
             Foot::Start
         } else {
             Foot::End
@@ -195,7 +209,7 @@ impl Arc {
         let mut b = Aabb::new(self.first(), self.last());
         for axis in [DVec2::X, DVec2::Y, -DVec2::X, -DVec2::Y] {
             if self.spans(axis) {
-                let q = self.centre + self.radius * axis;
+                let q = self.centre + self.radius() * axis;
                 b = b.union(Aabb::new(q, q));
             }
         }
@@ -214,7 +228,7 @@ mod tests {
         (0..=20_000)
             .map(|k| {
                 let a = a0 + sweep * k as f64 / 20_000.0;
-                (p - (arc.centre + arc.radius * DVec2::new(a.cos(), a.sin()))).length()
+                (p - (arc.centre + arc.radius() * DVec2::new(a.cos(), a.sin()))).length()
             })
             .fold(f64::INFINITY, f64::min)
     }

@@ -233,9 +233,13 @@ impl Primitive {
             Primitive::Disc { centre, radius } => {
                 circle_points(*centre, *radius, 0.0, std::f64::consts::TAU, step)
             }
-            Primitive::Arc(arc) => {
-                circle_points(arc.centre, arc.radius, arc.start_angle(), arc.sweep(), step)
-            }
+            Primitive::Arc(arc) => circle_points(
+                arc.centre,
+                arc.radius(),
+                arc.start_angle(),
+                arc.sweep(),
+                step,
+            ),
         }
     }
 
