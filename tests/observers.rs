@@ -4,9 +4,12 @@
 
 use discflow::scenarios::{Override, ProgressMode, RunOptions, Study, runner};
 
-fn small_hopper(extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+/// Runs `scenarios/<file>` with `extra` overrides, figures and all, into a
+/// temporary folder.
+fn run(file: &str, extra: &[&str]) -> tempfile::TempDir {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/snapshot/small-hopper.toml");
+        .join("scenarios")
+        .join(file);
     let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
     let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
     let out = tempfile::tempdir().unwrap();
@@ -16,6 +19,11 @@ fn small_hopper(extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
         ..RunOptions::new(out.path())
     };
     runner::run(&study, &opts).unwrap();
+    out
+}
+
+fn small_hopper(extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+    let out = run("snapshot/small-hopper.toml", extra);
     let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
     (out, serde_json::from_str(&text).unwrap())
 }
@@ -79,8 +87,6 @@ fn every_thins_the_sampling_of_an_observer() {
 fn figures_count_time_in_the_model_s_steps() {
     // the funnel example as soft discs, two points: EgressIntervals' CCDF
     // measures its lapses in MD time steps, and says so
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/examples/funnel-neck.toml");
     let sets = [
         "model={type=\"MolecularDynamics\", dt=0.01, gravity=1e-3, contact={type=\"LinearSpringDashpot\", damping=0.5}}",
         "boundaries.0.guard=inf",
@@ -90,15 +96,7 @@ fn figures_count_time_in_the_model_s_steps() {
         "observers.0={type=\"EgressIntervals\"}",
         "sweep={\"model.gravity\"=[1e-3, 2e-3]}",
     ];
-    let overrides: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
-    let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        progress: ProgressMode::Quiet,
-        figures: Some(discflow::figures::draw),
-        ..RunOptions::new(out.path())
-    };
-    runner::run(&study, &opts).unwrap();
+    let out = run("examples/funnel-neck.toml", &sets);
     let svg = std::fs::read_to_string(out.path().join("ccdf-egress-intervals.svg")).unwrap();
     assert!(
         svg.contains("τ (time steps)"),
