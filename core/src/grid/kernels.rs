@@ -103,7 +103,7 @@ macro_rules! block_order {
             || ({ let $cell = up + 1; $test })
             || ({ let $cell = down; $test })
             || ({ let $cell = down - 1; $test })
-                                        || ({ let $cell = down + 1; $test });
+                                            || ({ let $cell = down + 1; $test });
         hit
     }};
 }

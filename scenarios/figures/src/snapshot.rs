@@ -256,3 +256,60 @@ fn speed_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scale: f64) -> D
         .map_err(|e| e.to_string())?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use discflow_core::{Boundary, Particles, Scene, Surface};
+    use serde::{Deserialize, Serialize};
+    use std::sync::Arc;
+
+    /// A boundary known only by its surface (a circle of radius 5 round
+    /// the origin, discs inside), with or without an outline to draw.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct Round {
+        drawn: bool,
+    }
+
+    #[typetag::serde]
+    impl Boundary for Round {
+        fn surface(&self, p: DVec2) -> Surface {
+            let len = p.length();
+            Surface {
+                distance: 5.0 - len,
+                normal: -p / len.max(1e-300),
+            }
+        }
+        fn bounds(&self) -> Option<discflow_core::Aabb> {
+            Some(discflow_core::Aabb::new(
+                DVec2::splat(-5.0),
+                DVec2::splat(5.0),
+            ))
+        }
+        fn outline(&self) -> Vec<Primitive> {
+            if self.drawn {
+                vec![Primitive::arc(DVec2::ZERO, 5.0, 0.0, std::f64::consts::TAU)]
+            } else {
+                Vec::new()
+            }
+        }
+    }
+
+    fn svg(drawn: bool) -> String {
+        let scene = Scene::new(vec![Box::new(Round { drawn })], 1.0, 1.0, 1.0).unwrap();
+        let world = World::new(Arc::new(scene), Particles::new(vec![], vec![], vec![]));
+        let dir =
+            std::env::temp_dir().join(format!("discflow-outline-{drawn}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        snapshot(&world, "round", Colouring::Streak, &dir, "s").unwrap();
+        let text = std::fs::read_to_string(dir.join("s.svg")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        text
+    }
+
+    #[test]
+    fn a_custom_boundary_is_drawn_from_its_outline() {
+        let count = |s: &str| s.matches("<polyline").count();
+        assert_eq!(count(&svg(true)), count(&svg(false)) + 1);
+    }
+}
