@@ -94,17 +94,34 @@ macro_rules! block_order {
     ($centre:expr, $stride:expr, |$cell:ident| $test:expr) => {{
         let (centre, stride): (usize, usize) = ($centre, $stride);
         let (up, down) = (centre - stride, centre + stride);
-        #[rustfmt::skip]
-        let hit = ({ let $cell = centre; $test })
-            || ({ let $cell = centre - 1; $test })
-            || ({ let $cell = centre + 1; $test })
-            || ({ let $cell = up; $test })
-            || ({ let $cell = up - 1; $test })
-            || ({ let $cell = up + 1; $test })
-            || ({ let $cell = down; $test })
-            || ({ let $cell = down - 1; $test })
-                                            || ({ let $cell = down + 1; $test });
-        hit
+        ({
+            let $cell = centre;
+            $test
+        }) || ({
+            let $cell = centre - 1;
+            $test
+        }) || ({
+            let $cell = centre + 1;
+            $test
+        }) || ({
+            let $cell = up;
+            $test
+        }) || ({
+            let $cell = up - 1;
+            $test
+        }) || ({
+            let $cell = up + 1;
+            $test
+        }) || ({
+            let $cell = down;
+            $test
+        }) || ({
+            let $cell = down - 1;
+            $test
+        }) || ({
+            let $cell = down + 1;
+            $test
+        })
     }};
 }
 pub(super) use block_order;
