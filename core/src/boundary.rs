@@ -28,13 +28,20 @@ pub struct Container {
 
 /// A fixed object that discs must not overlap.
 ///
-/// A disc of radius `r` at `p` overlaps the boundary when
-/// `surface(p).distance < r` (SPEC §1). The same surface gives the contact
-/// force in molecular dynamics, pushing along `surface(p).normal`.
+/// Contract: a disc of radius `r` at `p` overlaps the boundary when
+/// `surface(p).distance < r` (SPEC §1); the same surface gives the contact
+/// force in molecular dynamics, pushing along `surface(p).normal`. The
+/// boundary is compiled into the scene once per scenario and never changes
+/// during a run; it is queried from any thread, so it keeps no state.
 ///
 /// Implement [`Boundary::surface`]; implement [`Boundary::primitives`] too
-/// when the surface is made of segments and discs, which puts the boundary
-/// on the engine's inlined fast path. Everything else has a default.
+/// when the surface is made of segments, arcs and discs, which puts the
+/// boundary on the engine's inlined fast path and draws it (consecutive
+/// primitives sharing an end point form a path: molecular dynamics counts
+/// a contact at their joint once). A boundary without primitives returns an
+/// [`Boundary::outline`] to be drawn. A container also says where its top
+/// and its exit are ([`Boundary::container`]). Everything else has a
+/// default.
 ///
 /// ```
 /// use discflow_core::{Boundary, DVec2, Primitive, Surface, geometry::nearest_surface};
