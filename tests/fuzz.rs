@@ -37,6 +37,7 @@ fn corpus() -> Vec<(String, String)> {
         "scenarios/paper",
         "scenarios/bench",
         "scenarios/snapshot",
+        "scenarios/examples",
         "tests/good",
         "tests/bad",
     ] {
