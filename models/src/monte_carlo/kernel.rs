@@ -98,8 +98,11 @@ pub(super) fn build(model: &MonteCarlo, recycler: Recycler) -> Box<dyn Dynamics>
 /// ```
 ///
 /// Both types must be the ones a scenario names (`type = "Sideways"`); an
-/// unregistered pair still runs, through virtual calls. As with typetag,
-/// the registering crate must be linked (`use my_plugins as _;`).
+/// unregistered pair still runs, through virtual calls. The kernel rebuilds
+/// the plugins from their configuration, so every field a scenario sets
+/// must be serialised (runtime state behind `#[serde(skip)]` is fine: it is
+/// derived in `setup`, after the build). As with typetag, the registering
+/// crate must be linked (`use my_plugins as _;`).
 #[macro_export]
 macro_rules! monte_carlo_kernel {
     ($proposal:ty, $acceptance:ty) => {
