@@ -106,26 +106,27 @@ impl Scene {
             b.validate()
                 .map_err(|e| e.within(format!("boundaries.{i}")))?;
         }
-        let container = find_container(&boundaries)?;
+        let container = at_most_one(&boundaries, |b| b.container(), "container (Hopper or box)")?;
         check_fits(&boundaries, container, min_diameter)?;
         let extent = extent(&boundaries, max_diameter)?;
         let cell = cell.max(max_diameter);
-        let (area, periodic, layout) = match find_periodic(&boundaries)? {
-            Some((i, bx)) => {
-                let layout = GridLayout::periodic(bx, cell)
-                    .map_err(|m| FieldError::new(format!("boundaries.{i}"), m))?;
-                (bx, Some(bx), layout)
-            }
-            None => {
-                let area = extent.expand(2.0 * cell);
-                (area, None, GridLayout::new(area, cell))
-            }
-        };
+        let (area, periodic, layout) =
+            match at_most_one(&boundaries, |b| b.periodic(), "periodic box")? {
+                Some((i, bx)) => {
+                    let layout = GridLayout::periodic(bx, cell)
+                        .map_err(|m| FieldError::new(format!("boundaries.{i}"), m))?;
+                    (bx, Some(bx), layout)
+                }
+                None => {
+                    let area = extent.expand(2.0 * cell);
+                    (area, None, GridLayout::new(area, cell))
+                }
+            };
         let all = pieces(&boundaries);
         let max_radius = 0.5 * max_diameter;
         let (cell_start, cell_pieces) = cell_lists(&layout, &all, &boundaries, max_radius);
         Ok(Scene {
-            container: container.map(|(c, _)| c),
+            container: container.map(|(_, c)| c),
             damping: boundaries.iter().map(|b| b.damping()).collect(),
             boundaries,
             area,
@@ -318,38 +319,41 @@ impl Scene {
     }
 }
 
-/// The container and its index: at most one boundary is one.
-fn find_container(
+/// What at most one boundary has (a container, a periodic box) and the
+/// index of that boundary; a second one is an error naming `what`.
+fn at_most_one<T>(
     boundaries: &[Box<dyn Boundary>],
-) -> Result<Option<(Container, usize)>, FieldError> {
-    let mut container = None;
+    has: impl Fn(&dyn Boundary) -> Option<T>,
+    what: &str,
+) -> Result<Option<(usize, T)>, FieldError> {
+    let mut found = None;
     for (i, b) in boundaries.iter().enumerate() {
-        if let Some(c) = b.container() {
-            if container.is_some() {
+        if let Some(t) = has(b.as_ref()) {
+            if found.is_some() {
                 return Err(FieldError::new(
                     format!("boundaries.{i}"),
-                    "a second container (Hopper or box); a scenario has at most one",
+                    format!("a second {what}; a scenario has at most one"),
                 ));
             }
-            container = Some((c, i));
+            found = Some((i, t));
         }
     }
-    Ok(container)
+    Ok(found)
 }
 
 /// Every boundary but the container checked against it ([`Boundary::check_fit`]).
 fn check_fits(
     boundaries: &[Box<dyn Boundary>],
-    container: Option<(Container, usize)>,
+    container: Option<(usize, Container)>,
     min_diameter: f64,
 ) -> Result<(), FieldError> {
     for (i, b) in boundaries.iter().enumerate() {
-        if container.map(|(_, ci)| ci) == Some(i) {
+        if container.map(|(ci, _)| ci) == Some(i) {
             continue;
         }
         let with = container
             .as_ref()
-            .map(|(c, ci)| (c, boundaries[*ci].as_ref()));
+            .map(|(ci, c)| (c, boundaries[*ci].as_ref()));
         b.check_fit(with, min_diameter)
             .map_err(|e| e.within(format!("boundaries.{i}")))?;
     }
@@ -382,23 +386,6 @@ fn extent(boundaries: &[Box<dyn Boundary>], max_diameter: f64) -> Result<Aabb, F
             "no boundary has a finite extent; add a container such as type = \"Hopper\"",
         )
     })
-}
-
-/// The periodic box and its boundary's index: at most one boundary has one.
-fn find_periodic(boundaries: &[Box<dyn Boundary>]) -> Result<Option<(usize, Aabb)>, FieldError> {
-    let mut periodic = None;
-    for (i, b) in boundaries.iter().enumerate() {
-        if let Some(bx) = b.periodic() {
-            if periodic.is_some() {
-                return Err(FieldError::new(
-                    format!("boundaries.{i}"),
-                    "a second periodic box; a scenario has at most one",
-                ));
-            }
-            periodic = Some((i, bx));
-        }
-    }
-    Ok(periodic)
 }
 
 /// Every boundary as pieces: its primitives, or itself as a custom piece.

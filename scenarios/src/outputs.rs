@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 
-use discflow_core::observer;
+use discflow_core::observer::{self, Observer};
 use discflow_core::outputs::TableSpec;
 
 use crate::results::{self, MeanErr, Summary};
@@ -34,19 +34,48 @@ pub fn write(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf
 
 /// Every table the study's observers declare: file stem and CSV text.
 pub fn tables(study: &Study, summary: &Summary) -> Vec<(String, Result<String, csv::Error>)> {
-    let configured = &study.runs[0].loaded.scenario.observers;
-    let keys = observer::keys(configured.iter().map(|o| o.typetag_name()));
     let mut out = Vec::new();
-    for (o, key) in configured.iter().zip(&keys) {
-        let suffix = &key[o.typetag_name().len()..];
-        for spec in o.tables() {
+    for keyed in keyed_observers(study) {
+        for spec in keyed.observer.tables() {
             out.push((
-                format!("{}{suffix}", spec.stem),
-                table_csv(summary, key, &spec),
+                keyed.stem(&spec.stem),
+                table_csv(summary, &keyed.key, &spec),
             ));
         }
     }
     out
+}
+
+/// An observer of a study with its key in the results.
+pub struct Keyed<'a> {
+    /// The configured observer.
+    pub observer: &'a dyn Observer,
+    /// Its key ([`observer::keys`]): the type name, `_2` added for a second
+    /// observer of the same type.
+    pub key: String,
+}
+
+impl Keyed<'_> {
+    /// A declared file stem with the key's `_2`, if any, so that two
+    /// observers of one type write two files.
+    pub fn stem(&self, declared: &str) -> String {
+        let suffix = &self.key[self.observer.typetag_name().len()..];
+        format!("{declared}{suffix}")
+    }
+}
+
+/// The study's observers (every run configures the same ones), keyed.
+pub fn keyed_observers(study: &Study) -> Vec<Keyed<'_>> {
+    let configured = &study.runs[0].loaded.scenario.observers;
+    let keys = observer::keys(configured.iter().map(|o| o.typetag_name()));
+    configured
+        .iter()
+        .zip(keys)
+        .map(|(o, key)| Keyed {
+            observer: o.as_ref(),
+            key,
+        })
+        .collect()
 }
 
 /// The parameter columns of a summary: every overridden or swept path, in

@@ -94,35 +94,17 @@ macro_rules! block_order {
     ($centre:expr, $stride:expr, |$cell:ident| $test:expr) => {{
         let (centre, stride): (usize, usize) = ($centre, $stride);
         let (up, down) = (centre - stride, centre + stride);
-        ({
-            let $cell = centre;
-            $test
-        }) || ({
-            let $cell = centre - 1;
-            $test
-        }) || ({
-            let $cell = centre + 1;
-            $test
-        }) || ({
-            let $cell = up;
-            $test
-        }) || ({
-            let $cell = up - 1;
-            $test
-        }) || ({
-            let $cell = up + 1;
-            $test
-        }) || ({
-            let $cell = down;
-            $test
-        }) || ({
-            let $cell = down - 1;
-            $test
-        }) || ({
-            let $cell = down + 1;
-            $test
-        })
+        block_order!(@any |$cell| $test;
+            centre, centre - 1, centre + 1,
+            up, up - 1, up + 1,
+            down, down - 1, down + 1)
     }};
+    (@any |$cell:ident| $test:expr; $($at:expr),+) => {
+        false $(|| {
+            let $cell = $at;
+            $test
+        })+
+    };
 }
 pub(super) use block_order;
 

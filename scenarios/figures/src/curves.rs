@@ -11,16 +11,11 @@ pub(crate) struct Curve {
     pub points: Vec<(f64, usize)>,
 }
 
-/// The horizontal axis: the swept path and its label, if the study sweeps.
-pub(crate) fn x_axis(study: &Study) -> Option<(String, String)> {
-    study.x_axis()
-}
-
 /// Points grouped into curves (every swept value but `x` equal), each
 /// sorted by `x`; `None` when a point has no number at `x`. Without a sweep
 /// the one point is one curve at `x = 0`.
 pub(crate) fn curves(study: &Study, summary: &Summary) -> Option<Vec<Curve>> {
-    let Some((x, _)) = x_axis(study) else {
+    let Some((x, _)) = study.x_axis() else {
         return Some(vec![Curve {
             label: String::new(),
             points: (0..summary.points.len()).map(|i| (i as f64, i)).collect(),

@@ -21,7 +21,6 @@ mod snapshot;
 
 use std::path::{Path, PathBuf};
 
-use discflow_core::observer;
 use discflow_scenarios::results::Summary;
 use discflow_scenarios::{RunError, Study};
 
@@ -36,29 +35,21 @@ pub fn draw(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>
     let Some(curves) = curves::curves(study, summary) else {
         return Ok(files);
     };
-    if let Some((_, x_label)) = curves::x_axis(study)
+    if let Some((_, x_label)) = study.x_axis()
         && summary.points.len() >= 2
     {
         files.extend(flow::draw(study, summary, &curves, &x_label, out)?);
     }
-    let first = &study.runs[0].loaded;
-    let info = first.model_info();
-    let words = observed::Words {
-        steps: info.steps,
-        time: info.time_unit,
-    };
-    let configured = &first.scenario.observers;
-    let keys = observer::keys(configured.iter().map(|o| o.typetag_name()));
-    for (o, key) in configured.iter().zip(&keys) {
-        let suffix = &key[o.typetag_name().len()..];
-        for spec in o.figures() {
+    let info = study.runs[0].loaded.model_info();
+    for keyed in discflow_scenarios::outputs::keyed_observers(study) {
+        for spec in keyed.observer.figures() {
             let declared = observed::Declared {
-                key,
-                stem: format!("{}{suffix}", spec.stem),
+                key: &keyed.key,
+                stem: keyed.stem(&spec.stem),
                 spec,
             };
             files.extend(observed::draw(
-                study, summary, &curves, &declared, &words, out,
+                study, summary, &curves, &declared, &info, out,
             )?);
         }
     }

@@ -6,6 +6,7 @@
 
 use std::path::{Path, PathBuf};
 
+use discflow_core::ModelInfo;
 use discflow_core::outputs::{FigureSpec, Plot, Scale, fill_label};
 use discflow_scenarios::{RunError, Study, Summary};
 use plotters::coord::Shift;
@@ -13,7 +14,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 
 use crate::canvas::{DrawResult, FONT, Figure, both, colour, padded};
-use crate::curves::{Curve, x_axis};
+use crate::curves::Curve;
 
 /// One drawn series.
 struct Series {
@@ -23,12 +24,6 @@ struct Series {
     /// `(x, low, high)` error bars.
     errors: Vec<(f64, f64, f64)>,
     markers: bool,
-}
-
-/// The words a model's labels are filled with: its steps and time unit.
-pub(crate) struct Words<'a> {
-    pub steps: &'a str,
-    pub time: &'a str,
 }
 
 /// A figure an observer declared, and where its data are.
@@ -48,11 +43,11 @@ pub(crate) fn draw(
     summary: &Summary,
     curves: &[Curve],
     declared: &Declared<'_>,
-    words: &Words<'_>,
+    info: &ModelInfo,
     out: &Path,
 ) -> Result<Vec<PathBuf>, RunError> {
     let (key, stem, spec) = (declared.key, &declared.stem, &declared.spec);
-    let fill = |l: &str| fill_label(l, words.steps, words.time);
+    let fill = |l: &str| fill_label(l, info.steps, info.time_unit);
     let mut files = Vec::new();
     match &spec.plot {
         Plot::Lines { x, y } => {
@@ -77,7 +72,7 @@ pub(crate) fn draw(
             }
         }
         Plot::Points { y, error } => {
-            let Some((_, x_label)) = x_axis(study) else {
+            let Some((_, x_label)) = study.x_axis() else {
                 return Ok(files);
             };
             let series = points(summary, curves, key, y, error.as_deref(), spec);
@@ -129,7 +124,7 @@ fn lines(
     y: &str,
     spec: &FigureSpec,
 ) -> Vec<Series> {
-    let x_label = x_axis(study).map(|(_, l)| l);
+    let x_label = study.x_axis().map(|(_, l)| l);
     curve
         .points
         .iter()
