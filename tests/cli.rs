@@ -151,7 +151,7 @@ fn bad_command_lines_fail_with_clear_messages() {
         ),
         (
             vec!["example", "nope"],
-            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper, bench-hard-disc-070, bench-hard-disc-045, bench-md-box\n".into(),
+            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper, bench-hard-disc-070, bench-hard-disc-045, bench-md-box, bench-md-hopper-flow\n".into(),
         ),
         (
             vec!["plugins", "Nope"],
@@ -252,6 +252,6 @@ fn bench_reports_a_rate_and_rejects_unknown_systems() {
     assert_eq!(bad.status.code(), Some(2));
     assert_eq!(
         stderr(&bad),
-        "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, all\n"
+        "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, md-hopper-flow, all\n"
     );
 }

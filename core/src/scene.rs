@@ -77,6 +77,8 @@ pub struct Scene {
     all: Vec<Piece>,
     cell_start: Vec<u32>,
     cell_pieces: Vec<Piece>,
+    /// The index in `all` of each entry of `cell_pieces`.
+    cell_piece_ids: Vec<u32>,
 }
 
 /// The largest extent of any boundary, in units of the largest disc diameter.
@@ -124,7 +126,8 @@ impl Scene {
             };
         let all = pieces(&boundaries);
         let max_radius = 0.5 * max_diameter;
-        let (cell_start, cell_pieces) = cell_lists(&layout, &all, &boundaries, max_radius);
+        let (cell_start, cell_piece_ids) = cell_lists(&layout, &all, &boundaries, max_radius);
+        let cell_pieces = cell_piece_ids.iter().map(|&k| all[k as usize]).collect();
         Ok(Scene {
             container: container.map(|(_, c)| c),
             damping: boundaries.iter().map(|b| b.damping()).collect(),
@@ -136,6 +139,7 @@ impl Scene {
             all,
             cell_start,
             cell_pieces,
+            cell_piece_ids,
         })
     }
 
@@ -237,6 +241,68 @@ impl Scene {
     #[inline]
     pub fn contacts(&self, p: DVec2, r: f64, f: impl FnMut(Surface, f64)) {
         self.contacts_among(self.pieces_near(p), p, r, f);
+    }
+
+    /// The indices, ascending, of the pieces that a disc of radius `r`
+    /// could touch while its centre stays within `slack` of `p`, appended
+    /// to `out`. They are a subsequence of every list [`Scene::contacts`]
+    /// walks for such a disc, in its order, so [`Scene::contacts_among_ids`]
+    /// over them finds the same contacts in the same order. (Molecular
+    /// dynamics asks once per Verlet-list build, with `slack` half the skin,
+    /// instead of looking up a cell on every step.)
+    pub fn pieces_within(&self, p: DVec2, r: f64, slack: f64, out: &mut Vec<u32>) {
+        let begin = out.len();
+        let reach = (r + slack) * (1.0 + 1e-9) + 1e-12;
+        let (lo, hi) = (
+            self.layout.raw_coords(p - DVec2::splat(slack)),
+            self.layout.raw_coords(p + DVec2::splat(slack)),
+        );
+        let near = |k: u32| match &self.all[k as usize].shape {
+            // a distance to a set changes no faster than its point moves
+            Shape::Primitive(prim) => !(prim.contact(p).0.distance >= reach),
+            Shape::Custom(_) => true,
+        };
+        if self.layout.in_grid(lo) && self.layout.in_grid(hi) && self.periodic.is_none() {
+            // every point within slack of p lies in one of these cells, and
+            // a cell's list holds every piece a disc centred in it can touch
+            for iy in lo.1..=hi.1 {
+                for ix in lo.0..=hi.0 {
+                    let cell = self.layout.index((ix, iy));
+                    let ids = &self.cell_piece_ids
+                        [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize];
+                    out.extend(ids.iter().copied().filter(|&k| near(k)));
+                }
+            }
+            out[begin..].sort_unstable();
+            let mut kept = begin;
+            for k in begin..out.len() {
+                if k == begin || out[k] != out[kept - 1] {
+                    out[kept] = out[k];
+                    kept += 1;
+                }
+            }
+            out.truncate(kept);
+        } else {
+            out.extend((0..self.all.len() as u32).filter(|&k| near(k)));
+        }
+    }
+
+    /// [`Scene::contacts`] over the pieces of the given indices (from
+    /// [`Scene::pieces_within`]).
+    #[inline(always)]
+    pub fn contacts_among_ids(
+        &self,
+        ids: &[u32],
+        p: DVec2,
+        r: f64,
+        mut f: impl FnMut(Surface, f64),
+    ) {
+        for &k in ids {
+            let piece = &self.all[k as usize];
+            if let Some(s) = self.touch(piece, p, r) {
+                f(s, self.damping[piece.boundary()]);
+            }
+        }
     }
 
     /// [`Scene::contacts`] over every piece, without the cell lists (for
@@ -443,14 +509,14 @@ fn join_paths(pieces: &mut [Piece], base: usize) {
 }
 
 /// For every cell of `layout`, the pieces a disc of radius up to
-/// `max_radius` centred in it could touch, as compressed rows: cell `c`'s
-/// pieces are `pieces[start[c]..start[c + 1]]`.
+/// `max_radius` centred in it could touch, as compressed rows of indices
+/// into `all`, ascending: cell `c`'s pieces are `ids[start[c]..start[c + 1]]`.
 fn cell_lists(
     layout: &GridLayout,
     all: &[Piece],
     boundaries: &[Box<dyn Boundary>],
     max_radius: f64,
-) -> (Vec<u32>, Vec<Piece>) {
+) -> (Vec<u32>, Vec<u32>) {
     let (nx, ny) = layout.dims();
     let mut start = Vec::with_capacity(layout.cells() + 1);
     let mut pieces = Vec::new();
@@ -459,12 +525,15 @@ fn cell_lists(
         for ix in 0..nx {
             start.push(pieces.len() as u32);
             let cell = layout.cell_area(ix, iy);
-            pieces.extend(all.iter().filter(|piece| match &piece.shape {
-                Shape::Primitive(p) => p.distance_to_box(&cell) < reach,
-                Shape::Custom(b) => boundaries[*b as usize].bounds().is_none_or(|bb| {
-                    bb.distance(0.5 * (cell.min + cell.max)) < reach + 0.5 * cell.size().length()
+            pieces.extend(
+                (0..all.len() as u32).filter(|&k| match &all[k as usize].shape {
+                    Shape::Primitive(p) => p.distance_to_box(&cell) < reach,
+                    Shape::Custom(b) => boundaries[*b as usize].bounds().is_none_or(|bb| {
+                        bb.distance(0.5 * (cell.min + cell.max))
+                            < reach + 0.5 * cell.size().length()
+                    }),
                 }),
-            }));
+            );
         }
     }
     start.push(pieces.len() as u32);
@@ -506,6 +575,48 @@ mod tests {
         scene.contacts_brute(p, 0.5, |s, _| brute.push(s.distance));
         assert_eq!(out, brute, "cell lists and all pieces agree");
         out
+    }
+
+    #[test]
+    fn pieces_within_a_slack_find_the_contacts_of_every_point_in_it() {
+        // a zigzag with a concave and a convex corner, an arc and a loose
+        // segment: joints, arcs and pieces in several cells
+        use crate::geometry::PathStep;
+        let zig = Path(vec![
+            PathStep::To(DVec2::new(-6.0, 3.0)),
+            PathStep::To(DVec2::new(-2.0, -1.0)),
+            PathStep::To(DVec2::new(0.0, 1.5)),
+            PathStep::Arc {
+                centre: DVec2::new(2.0, 1.5),
+                angle: -2.5,
+            },
+            PathStep::To(DVec2::new(5.0, -3.0)),
+        ]);
+        let loose = Path::polyline(&[DVec2::new(-4.0, -4.0), DVec2::new(3.0, -4.5)]);
+        let scene = Scene::new(
+            vec![Box::new(Along(zig, false)), Box::new(Along(loose, false))],
+            0.5,
+            1.0,
+            1.3,
+        )
+        .unwrap();
+        let (slack, mut ids, mut found) = (0.15, Vec::new(), 0);
+        let mut rng = crate::rng::stream(3, 0);
+        let mut u = |a: f64, b: f64| a + (b - a) * crate::rng::uniform(&mut rng);
+        for _ in 0..20_000 {
+            let p = DVec2::new(u(-8.0, 7.0), u(-6.0, 5.0));
+            let r = u(0.25, 0.5);
+            let q = p + DVec2::from_angle(u(0.0, 6.3)) * u(0.0, slack);
+            ids.clear();
+            scene.pieces_within(p, r, slack, &mut ids);
+            assert!(ids.windows(2).all(|w| w[0] < w[1]), "ascending, no repeats");
+            let (mut cells, mut listed) = (Vec::new(), Vec::new());
+            scene.contacts(q, r, |s, d| cells.push((s.distance, s.normal, d)));
+            scene.contacts_among_ids(&ids, q, r, |s, d| listed.push((s.distance, s.normal, d)));
+            assert_eq!(cells, listed, "at {q} (slack around {p}), r = {r}");
+            found += cells.len();
+        }
+        assert!(found > 1000, "the points touch the walls often ({found})");
     }
 
     #[test]

@@ -7,6 +7,10 @@ use serde::{Deserialize, Serialize};
 /// build, stored per `i` (compressed rows). Valid while no particle has
 /// moved more than half the skin since the build: then no pair outside the
 /// list can touch.
+///
+/// With them, the particles near a boundary: for each, the pieces it can
+/// touch before the next build ([`discflow_core::Scene::pieces_within`]),
+/// so that the others look up no boundary at all on a step.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     skin: f64,
@@ -14,6 +18,18 @@ pub struct NeighborList {
     list: Vec<u32>,
     reference: Vec<DVec2>,
     builds: u64,
+    /// Derived from `reference` ([`NeighborList::index_walls`]), not saved.
+    #[serde(skip)]
+    walls: WallRows,
+}
+
+/// Particles near a boundary, ascending, and the pieces each can touch:
+/// particle `near[k]`'s pieces are `pieces[start[k]..start[k + 1]]`.
+#[derive(Debug, Clone, Default)]
+struct WallRows {
+    near: Vec<u32>,
+    start: Vec<u32>,
+    pieces: Vec<u32>,
 }
 
 impl NeighborList {
@@ -23,6 +39,11 @@ impl NeighborList {
             skin,
             ..Default::default()
         }
+    }
+
+    /// The skin.
+    pub fn skin(&self) -> f64 {
+        self.skin
     }
 
     /// How many times the list was built.
@@ -64,6 +85,51 @@ impl NeighborList {
         self.reference.clear();
         self.reference.extend_from_slice(&p.position);
         self.builds += 1;
+        self.index_walls(world);
+    }
+
+    /// Finds the particles near a boundary from the reference positions
+    /// (after a build, or after a restore: the rows are not saved).
+    pub fn index_walls(&mut self, world: &World) {
+        let (p, scene) = (world.particles(), world.scene());
+        let w = &mut self.walls;
+        w.near.clear();
+        w.start.clear();
+        w.pieces.clear();
+        if !scene.has_pieces() {
+            return;
+        }
+        for i in 0..p.len().min(self.reference.len()) {
+            if p.state[i] != ParticleState::Active {
+                continue;
+            }
+            let begin = w.pieces.len();
+            scene.pieces_within(
+                self.reference[i],
+                p.radius[i],
+                0.5 * self.skin,
+                &mut w.pieces,
+            );
+            if w.pieces.len() > begin {
+                w.near.push(i as u32);
+                w.start.push(begin as u32);
+            }
+        }
+        w.start.push(w.pieces.len() as u32);
+    }
+
+    /// Calls `f(i, pieces)` for every particle `i` that may touch a
+    /// boundary piece before the next build, ascending, with the indices of
+    /// those pieces.
+    #[inline]
+    pub fn for_each_near_wall(&self, mut f: impl FnMut(usize, &[u32])) {
+        let w = &self.walls;
+        for (k, &i) in w.near.iter().enumerate() {
+            f(
+                i as usize,
+                &w.pieces[w.start[k] as usize..w.start[k + 1] as usize],
+            );
+        }
     }
 
     /// Whether some active particle has moved more than half the skin.
@@ -83,6 +149,17 @@ impl NeighborList {
             })
     }
 
+    /// The number of rows: `N` once built, 0 before.
+    #[inline(always)]
+    pub fn rows(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    /// The positions at the last build.
+    pub fn reference(&self) -> &[DVec2] {
+        &self.reference
+    }
+
     /// The neighbours `j > i` of particle `i`.
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
@@ -91,7 +168,13 @@ impl NeighborList {
 
     /// Heap memory of the list.
     pub fn heap_bytes(&self) -> usize {
-        self.start.capacity() * 4 + self.list.capacity() * 4 + self.reference.capacity() * 16
+        self.start.capacity() * 4
+            + self.list.capacity() * 4
+            + self.reference.capacity() * 16
+            + (self.walls.near.capacity()
+                + self.walls.start.capacity()
+                + self.walls.pieces.capacity())
+                * 4
     }
 
     /// Whether the list fits `n` particles (a restored list).

@@ -7,8 +7,9 @@ const BENCH_MD: &str = include_str!("../bench/md-hopper.toml");
 const BENCH_DISC_070: &str = include_str!("../bench/hard-disc-070.toml");
 const BENCH_DISC_045: &str = include_str!("../bench/hard-disc-045.toml");
 const BENCH_MD_BOX: &str = include_str!("../bench/md-box.toml");
+const BENCH_MD_FLOW: &str = include_str!("../bench/md-hopper-flow.toml");
 
-const ALL: [(&str, &str); 7] = [
+const ALL: [(&str, &str); 8] = [
     ("quickstart", QUICKSTART),
     ("paper-hopper", PAPER_HOPPER),
     ("bench-tetris-hopper", BENCH_TETRIS),
@@ -16,15 +17,17 @@ const ALL: [(&str, &str); 7] = [
     ("bench-hard-disc-070", BENCH_DISC_070),
     ("bench-hard-disc-045", BENCH_DISC_045),
     ("bench-md-box", BENCH_MD_BOX),
+    ("bench-md-hopper-flow", BENCH_MD_FLOW),
 ];
 
 /// The benchmark systems of `discflow bench`, by short name.
-pub const BENCHMARKS: [(&str, &str); 5] = [
+pub const BENCHMARKS: [(&str, &str); 6] = [
     ("hard-disc-070", "bench-hard-disc-070"),
     ("hard-disc-045", "bench-hard-disc-045"),
     ("tetris-hopper", "bench-tetris-hopper"),
     ("md-box", "bench-md-box"),
     ("md-hopper", "bench-md-hopper"),
+    ("md-hopper-flow", "bench-md-hopper-flow"),
 ];
 
 /// The text of an embedded scenario.

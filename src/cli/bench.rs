@@ -16,7 +16,7 @@ pub(super) struct BenchArgs {
     /// A scenario to time instead of the built-in benchmark systems.
     scenario: Option<PathBuf>,
     /// Built-in system: hard-disc-070, hard-disc-045, tetris-hopper, md-box,
-    /// md-hopper, or all.
+    /// md-hopper, md-hopper-flow, or all.
     #[arg(long, default_value = "all")]
     system: String,
     /// Timed steps (cycles or MD steps) per repetition (default: the

@@ -7,6 +7,7 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
+use super::pair_forces::{Touching, add_pair_forces};
 use crate::neighbor_list::NeighborList;
 
 /// One replica's MD state, generic over the contact law so that the
@@ -21,6 +22,8 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     neighbors: NeighborList,
     step: u64,
     min_radius: f64,
+    touching: Vec<Touching>,
+    leaving: Vec<u32>,
 }
 
 impl<C: ?Sized + ContactLaw> MdDynamics<C> {
@@ -36,6 +39,8 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             neighbors: NeighborList::new(model.skin),
             step: 0,
             min_radius: f64::INFINITY,
+            touching: Vec::new(),
+            leaving: Vec::new(),
         }
     }
 
@@ -45,47 +50,27 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     }
 
     /// Accelerations of every particle from the current positions and
-    /// velocities, using the Verlet list.
+    /// velocities: pair forces from the Verlet list, then the boundary
+    /// contacts of the particles the list found near one, then `F/m − g`.
     fn compute_accelerations(&mut self, world: &World) {
         let p = world.particles();
-        let n = p.len();
         let acc = &mut self.accel;
         acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
         let (x, v, r) = (&p.position, &p.velocity, &p.radius);
-        let grid = world.grid();
-        for i in 0..n {
-            let (xi, vi, ri) = (x[i], v[i], r[i]);
-            let mut fi = DVec2::ZERO;
-            for &j in self.neighbors.of(i) {
-                let j = j as usize;
-                let d = grid.image(xi - x[j]);
-                let reach = ri + r[j];
-                let r2 = d.length_squared();
-                if r2 < reach * reach && r2 > 0.0 {
-                    let dist = r2.sqrt();
-                    let normal = d / dist;
-                    let f = self.contact.normal_force(
-                        reach - dist,
-                        reach,
-                        (vi - v[j]).dot(normal),
-                        1.0,
-                    );
-                    let fv = normal * f;
-                    fi += fv;
-                    acc[j] -= fv;
-                }
-            }
-            acc[i] += fi;
-        }
+        add_pair_forces(
+            &*self.contact,
+            &self.neighbors,
+            (x, v, r),
+            world.grid().layout().periodicity(),
+            acc,
+            &mut self.touching,
+        );
         let scene = world.scene();
-        for i in 0..n {
-            if p.state[i] != ParticleState::Active {
-                continue;
-            }
+        let contact = &self.contact;
+        self.neighbors.for_each_near_wall(|i, pieces| {
             let (xi, ri) = (x[i], r[i]);
-            let contact = &self.contact;
             let mut fi = acc[i];
-            scene.contacts(xi, ri, |s, damping| {
+            scene.contacts_among_ids(pieces, xi, ri, |s, damping| {
                 // the mirror image: overlap 2 delta, approach speed 2 v·n
                 let delta = ri - s.distance;
                 let vn = 2.0 * v[i].dot(s.normal);
@@ -93,7 +78,12 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
                 fi += s.normal * f;
             });
             acc[i] = fi;
-            acc[i] = acc[i] * self.inv_mass[i] - DVec2::new(0.0, self.gravity);
+        });
+        let g = DVec2::new(0.0, self.gravity);
+        for ((a, m), s) in acc.iter_mut().zip(&self.inv_mass).zip(&p.state) {
+            if *s == ParticleState::Active {
+                *a = *a * *m - g;
+            }
         }
     }
 
@@ -166,6 +156,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         // the list as it was: rebuilding it now would change the order in
         // which forces are summed, and so the last bits of every result
         self.neighbors = s.neighbors;
+        self.neighbors.index_walls(world);
         self.recycler.restore_waiting(s.waiting, n)?;
         self.step = s.step;
         Ok(())
@@ -178,10 +169,16 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.recycler
             .retry_waiting(world, rng, events, |_| rebuild = true);
 
-        // half kick and drift
+        // half kick and drift; who left, who moved half the skin
         let limit = 0.5 * self.min_radius / dt;
         let mut fastest = (0.0f64, 0usize);
         let scene = world.scene_arc().clone();
+        let periodic = world.grid().layout().periodicity().cloned();
+        let image = |d: DVec2| periodic.as_ref().map_or(d, |p| p.image(d));
+        let reference = self.neighbors.reference();
+        let half_skin2 = 0.25 * self.neighbors.skin() * self.neighbors.skin();
+        let mut stale = reference.len() != world.len();
+        self.leaving.clear();
         {
             let p = world.particles_mut();
             for i in 0..p.len() {
@@ -190,10 +187,17 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
                 }
                 let v = p.velocity[i] + self.accel[i] * (0.5 * dt);
                 p.velocity[i] = v;
-                p.position[i] = scene.wrap(p.position[i] + v * dt);
+                let x = scene.wrap(p.position[i] + v * dt);
+                p.position[i] = x;
                 let s2 = v.length_squared();
                 if s2.is_nan() || s2 > fastest.0 {
                     fastest = (s2, i);
+                }
+                if self.recycler.has_left(x) {
+                    self.leaving.push(i as u32);
+                }
+                if !stale && image(x - reference[i]).length_squared() > half_skin2 {
+                    stale = true;
                 }
             }
         }
@@ -202,16 +206,14 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             return Err(self.blow_up(world, fastest.1, speed));
         }
 
-        // exits and reinjection
-        for i in 0..world.len() {
-            let p = world.particles();
-            if p.state[i] == ParticleState::Active && self.recycler.has_left(p.position[i]) {
-                rebuild = true;
-                self.recycler.recycle(i, world, rng, events);
-            }
+        // exits and reinjection, in index order
+        for k in 0..self.leaving.len() {
+            rebuild = true;
+            self.recycler
+                .recycle(self.leaving[k] as usize, world, rng, events);
         }
 
-        if rebuild || self.neighbors.stale(world) {
+        if rebuild || stale {
             self.neighbors.build(world);
         }
         self.compute_accelerations(world);

@@ -5,6 +5,7 @@
 
 mod integrator;
 mod kernel;
+mod pair_forces;
 
 pub use integrator::{MdDynamics, brute_force_accelerations, list_accelerations};
 pub use kernel::MdKernel;
