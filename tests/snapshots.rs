@@ -56,6 +56,38 @@ fn small_flat_obstacle_summary() {
 }
 
 #[test]
+fn small_md_hopper_summary() {
+    insta::assert_snapshot!(summary_of("small-md-hopper.toml"));
+}
+
+#[test]
+fn md_bytes_do_not_depend_on_the_verlet_skin() {
+    // the skin decides which pairs the list holds, never the order in which
+    // touching pairs are summed: the results are the same bits
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/snapshot/small-md-hopper.toml");
+    let skin = discflow::scenarios::Override::parse("model.skin=0.7").unwrap();
+    let study = Study::load_file(&path, &[skin]).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        threads: Some(2),
+        progress: ProgressMode::Quiet,
+        ..RunOptions::new(out.path())
+    };
+    runner::run(&study, &opts).unwrap();
+    let wide: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
+    let usual: serde_json::Value =
+        serde_json::from_str(&summary_of("small-md-hopper.toml")).unwrap();
+    let (wide, usual) = (&wide["points"][0], &usual["points"][0]);
+    assert_eq!(
+        wide["params"]["model.skin"], 0.7,
+        "the override was applied"
+    );
+    assert_eq!(wide["replicas"], usual["replicas"]);
+    assert_eq!(wide["flow_rate"], usual["flow_rate"]);
+}
+
+#[test]
 fn small_bidisperse_summary() {
     insta::assert_snapshot!(summary_of("small-bidisperse.toml"));
 }

@@ -259,7 +259,10 @@ impl Scene {
         );
         let near = |k: u32| match &self.all[k as usize].shape {
             // a distance to a set changes no faster than its point moves
-            Shape::Primitive(prim) => !(prim.contact(p).0.distance >= reach),
+            Shape::Primitive(prim) => {
+                let d = prim.contact(p).0.distance;
+                d.is_nan() || d < reach
+            }
             Shape::Custom(_) => true,
         };
         if self.layout.in_grid(lo) && self.layout.in_grid(hi) && self.periodic.is_none() {

@@ -61,26 +61,30 @@ impl NeighborList {
         self.list.clear();
         self.start.reserve(n + 1);
         let grid = world.grid();
+        // room for every particle of a 3 x 3 block, so that the candidates
+        // are written without a branch and kept by advancing the end
+        let block = 9 * grid.cell_capacity();
+        let mut end = 0;
         for i in 0..n {
-            self.start.push(self.list.len() as u32);
+            self.start.push(end as u32);
             if p.state[i] != ParticleState::Active {
                 continue;
             }
+            if self.list.len() < end + block {
+                self.list.resize(end + block, 0);
+            }
             let (xi, ri) = (p.position[i], p.radius[i]);
-            let list = &mut self.list;
-            let skin = self.skin;
+            let (list, skin, begin) = (&mut self.list, self.skin, end);
             grid.for_each_near(xi, |s| {
-                if s.id as usize > i {
-                    let reach = ri + s.radius + skin;
-                    if grid.image(xi - s.pos).length_squared() < reach * reach {
-                        list.push(s.id);
-                    }
-                }
+                let reach = ri + s.radius + skin;
+                let near = grid.image(xi - s.pos).length_squared() < reach * reach;
+                list[end] = s.id;
+                end += (near & (s.id as usize > i)) as usize;
             });
             // ascending j: memory order when the forces are accumulated
-            let begin = self.start[i] as usize;
-            self.list[begin..].sort_unstable();
+            self.list[begin..end].sort_unstable();
         }
+        self.list.truncate(end);
         self.start.push(self.list.len() as u32);
         self.reference.clear();
         self.reference.extend_from_slice(&p.position);

@@ -78,6 +78,12 @@ impl CellGrid {
         self.wide = on && has_avx();
     }
 
+    /// The most particles a cell holds now (it grows when one overflows):
+    /// [`CellGrid::for_each_near`] visits at most nine times as many.
+    pub fn cell_capacity(&self) -> usize {
+        self.capacity
+    }
+
     /// The cells.
     pub fn layout(&self) -> &GridLayout {
         &self.layout

@@ -87,6 +87,47 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         }
     }
 
+    /// The first half kick and the drift. Notes who crossed the exit (in
+    /// `leaving`, ascending) and returns whether some particle moved more
+    /// than half the skin since the list was built; fails when one moves
+    /// more than half the smallest radius in a step.
+    fn kick_and_drift(&mut self, world: &mut World) -> Result<bool> {
+        let dt = self.dt;
+        let limit = 0.5 * self.min_radius / dt;
+        let mut fastest = (0.0f64, 0usize);
+        let scene = world.scene_arc().clone();
+        let periodic = world.grid().layout().periodicity().cloned();
+        let image = |d: DVec2| periodic.as_ref().map_or(d, |p| p.image(d));
+        let reference = self.neighbors.reference();
+        let half_skin2 = 0.25 * self.neighbors.skin() * self.neighbors.skin();
+        let mut stale = reference.len() != world.len();
+        self.leaving.clear();
+        let p = world.particles_mut();
+        let particles = p.position.iter_mut().zip(&mut p.velocity).zip(&p.state);
+        for (i, ((x, v), state)) in particles.enumerate() {
+            if *state != ParticleState::Active {
+                continue;
+            }
+            *v += self.accel[i] * (0.5 * dt);
+            *x = scene.wrap(*x + *v * dt);
+            let s2 = v.length_squared();
+            if s2.is_nan() || s2 > fastest.0 {
+                fastest = (s2, i);
+            }
+            if self.recycler.has_left(*x) {
+                self.leaving.push(i as u32);
+            }
+            if !stale && image(*x - reference[i]).length_squared() > half_skin2 {
+                stale = true;
+            }
+        }
+        let speed = fastest.0.sqrt();
+        if speed.is_nan() || speed > limit || !world.particles().position[fastest.1].is_finite() {
+            return Err(self.blow_up(world, fastest.1, speed));
+        }
+        Ok(stale)
+    }
+
     fn blow_up(&self, world: &World, i: usize, speed: f64) -> Error {
         let p = world.particles();
         let hint = self
@@ -169,42 +210,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.recycler
             .retry_waiting(world, rng, events, |_| rebuild = true);
 
-        // half kick and drift; who left, who moved half the skin
-        let limit = 0.5 * self.min_radius / dt;
-        let mut fastest = (0.0f64, 0usize);
-        let scene = world.scene_arc().clone();
-        let periodic = world.grid().layout().periodicity().cloned();
-        let image = |d: DVec2| periodic.as_ref().map_or(d, |p| p.image(d));
-        let reference = self.neighbors.reference();
-        let half_skin2 = 0.25 * self.neighbors.skin() * self.neighbors.skin();
-        let mut stale = reference.len() != world.len();
-        self.leaving.clear();
-        {
-            let p = world.particles_mut();
-            for i in 0..p.len() {
-                if p.state[i] != ParticleState::Active {
-                    continue;
-                }
-                let v = p.velocity[i] + self.accel[i] * (0.5 * dt);
-                p.velocity[i] = v;
-                let x = scene.wrap(p.position[i] + v * dt);
-                p.position[i] = x;
-                let s2 = v.length_squared();
-                if s2.is_nan() || s2 > fastest.0 {
-                    fastest = (s2, i);
-                }
-                if self.recycler.has_left(x) {
-                    self.leaving.push(i as u32);
-                }
-                if !stale && image(x - reference[i]).length_squared() > half_skin2 {
-                    stale = true;
-                }
-            }
-        }
-        let speed = fastest.0.sqrt();
-        if speed.is_nan() || speed > limit || !world.particles().position[fastest.1].is_finite() {
-            return Err(self.blow_up(world, fastest.1, speed));
-        }
+        let stale = self.kick_and_drift(world)?;
 
         // exits and reinjection, in index order
         for k in 0..self.leaving.len() {
