@@ -10,7 +10,9 @@ use discflow::core::engine::Engine;
 use discflow::core::{
     Boundary, DVec2, Event, Model, ParticleState, Particles, Recycler, Scene, World, registry, rng,
 };
-use discflow::models::molecular_dynamics::{brute_force_accelerations, list_accelerations};
+use discflow::models::molecular_dynamics::{
+    PARALLEL_FROM, brute_force_accelerations, list_accelerations,
+};
 use discflow::models::{LinearSpringDashpot, MolecularDynamics};
 use discflow::scenarios::{self, replica};
 
@@ -23,6 +25,7 @@ fn model(dt: f64, gravity: f64, damping: f64) -> MolecularDynamics {
             damping,
         }),
         skin: 0.3,
+        parallel_from: PARALLEL_FROM,
     }
 }
 
@@ -207,6 +210,7 @@ fn a_blow_up_stops_with_an_error_naming_dt() {
             damping: 0.0,
         }),
         skin: 0.3,
+        parallel_from: PARALLEL_FROM,
     };
     let mut e = engine(free_world(&discs, -30.0), &stiff);
     let err = e.advance(100).unwrap_err().to_string();

@@ -60,31 +60,53 @@ fn small_md_hopper_summary() {
     insta::assert_snapshot!(summary_of("small-md-hopper.toml"));
 }
 
-#[test]
-fn md_bytes_do_not_depend_on_the_verlet_skin() {
-    // the skin decides which pairs the list holds, never the order in which
-    // touching pairs are summed: the results are the same bits
+/// The points of `small-md-hopper.toml` with `overrides`, run on `threads`.
+fn md_points(overrides: &[&str], threads: usize) -> serde_json::Value {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios/snapshot/small-md-hopper.toml");
-    let skin = discflow::scenarios::Override::parse("model.skin=0.7").unwrap();
-    let study = Study::load_file(&path, &[skin]).unwrap_or_else(|e| panic!("{e}"));
+    let overrides: Vec<_> = overrides
+        .iter()
+        .map(|o| discflow::scenarios::Override::parse(o).unwrap())
+        .collect();
+    let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
     let out = tempfile::tempdir().unwrap();
     let opts = RunOptions {
-        threads: Some(2),
+        threads: Some(threads),
         progress: ProgressMode::Quiet,
         ..RunOptions::new(out.path())
     };
     runner::run(&study, &opts).unwrap();
-    let wide: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
-    let usual: serde_json::Value =
-        serde_json::from_str(&summary_of("small-md-hopper.toml")).unwrap();
-    let (wide, usual) = (&wide["points"][0], &usual["points"][0]);
+    let summary: serde_json::Value = serde_json::from_str(&read(&out, "summary.json")).unwrap();
+    summary["points"][0].clone()
+}
+
+fn same_results(a: &serde_json::Value, b: &serde_json::Value) {
+    assert_eq!(a["replicas"], b["replicas"]);
+    assert_eq!(a["flow_rate"], b["flow_rate"]);
+}
+
+#[test]
+fn md_bytes_do_not_depend_on_the_verlet_skin() {
+    // the skin decides which pairs the list holds, never the order in which
+    // touching pairs are summed: the results are the same bits
+    let wide = md_points(&["model.skin=0.7"], 2);
     assert_eq!(
         wide["params"]["model.skin"], 0.7,
         "the override was applied"
     );
-    assert_eq!(wide["replicas"], usual["replicas"]);
-    assert_eq!(wide["flow_rate"], usual["flow_rate"]);
+    same_results(&wide, &md_points(&[], 2));
+}
+
+#[test]
+fn md_bytes_do_not_depend_on_splitting_a_replica_over_threads() {
+    // parallel_from = 0: every replica's step is split over the pool's
+    // threads (about 64 tasks of 64 discs here) when it has more than one
+    let one = md_points(&["model.parallel_from=0"], 1);
+    let split = md_points(&["model.parallel_from=0"], 2);
+    let four = md_points(&["model.parallel_from=0"], 4);
+    same_results(&one, &split);
+    same_results(&one, &four);
+    same_results(&one, &md_points(&[], 1));
 }
 
 #[test]

@@ -1,6 +1,7 @@
 //! A Verlet neighbour list with a skin, built from the cell grid.
 
 use discflow_core::{DVec2, ParticleState, World};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Pairs `(i, j)`, `i < j`, closer than `r_i + r_j + skin` at the last
@@ -21,6 +22,49 @@ pub struct NeighborList {
     /// Derived from `reference` ([`NeighborList::index_walls`]), not saved.
     #[serde(skip)]
     walls: WallRows,
+}
+
+/// Particles (or rows) per task when one replica's step is split over
+/// threads: about 64 tasks, so that any pool stays busy, and never so few
+/// particles that a task costs less than its scheduling. (Which particles
+/// share a task never changes a result.)
+pub(crate) fn per_task(n: usize) -> usize {
+    (n / 64).clamp(64, 4096)
+}
+
+/// Appends the rows of `rows` to `start` (each row's start, relative to
+/// `list`) and `list`.
+fn find_rows(
+    world: &World,
+    skin: f64,
+    rows: std::ops::Range<usize>,
+    start: &mut Vec<u32>,
+    list: &mut Vec<u32>,
+) {
+    let (p, grid) = (world.particles(), world.grid());
+    // room for every particle of a 3 x 3 block, so that the candidates
+    // are written without a branch and kept by advancing the end
+    let block = 9 * grid.cell_capacity();
+    let mut end = list.len();
+    for i in rows {
+        start.push(end as u32);
+        if p.state[i] != ParticleState::Active {
+            continue;
+        }
+        if list.len() < end + block {
+            list.resize(end + block, 0);
+        }
+        let (xi, ri, begin) = (p.position[i], p.radius[i], end);
+        grid.for_each_near(xi, |s| {
+            let reach = ri + s.radius + skin;
+            let near = grid.image(xi - s.pos).length_squared() < reach * reach;
+            list[end] = s.id;
+            end += (near & (s.id as usize > i)) as usize;
+        });
+        // ascending j: memory order when the forces are accumulated
+        list[begin..end].sort_unstable();
+    }
+    list.truncate(end);
 }
 
 /// Particles near a boundary, ascending, and the pieces each can touch:
@@ -52,48 +96,45 @@ impl NeighborList {
     }
 
     /// Rebuilds from the current positions (re-indexes the world's grid).
-    /// The grid's cells must be at least `d_max + skin` wide.
-    pub fn build(&mut self, world: &mut World) {
+    /// The grid's cells must be at least `d_max + skin` wide. `parallel`:
+    /// the rows are found on all threads of the current pool (the same
+    /// list).
+    pub fn build(&mut self, world: &mut World, parallel: bool) {
         world.rebuild_grid();
-        let p = world.particles();
-        let n = p.len();
+        let n = world.len();
         self.start.clear();
         self.list.clear();
         self.start.reserve(n + 1);
-        let grid = world.grid();
-        // room for every particle of a 3 x 3 block, so that the candidates
-        // are written without a branch and kept by advancing the end
-        let block = 9 * grid.cell_capacity();
-        let mut end = 0;
-        for i in 0..n {
-            self.start.push(end as u32);
-            if p.state[i] != ParticleState::Active {
-                continue;
+        if parallel {
+            let (skin, world) = (self.skin, &*world);
+            let per = per_task(n);
+            let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(per))
+                .into_par_iter()
+                .map(|c| {
+                    let rows = c * per..((c + 1) * per).min(n);
+                    let (mut start, mut list) = (Vec::new(), Vec::new());
+                    find_rows(world, skin, rows, &mut start, &mut list);
+                    (start, list)
+                })
+                .collect();
+            for (start, list) in chunks {
+                let base = self.list.len() as u32;
+                self.start.extend(start.iter().map(|s| s + base));
+                self.list.extend_from_slice(&list);
             }
-            if self.list.len() < end + block {
-                self.list.resize(end + block, 0);
-            }
-            let (xi, ri) = (p.position[i], p.radius[i]);
-            let (list, skin, begin) = (&mut self.list, self.skin, end);
-            grid.for_each_near(xi, |s| {
-                let reach = ri + s.radius + skin;
-                let near = grid.image(xi - s.pos).length_squared() < reach * reach;
-                list[end] = s.id;
-                end += (near & (s.id as usize > i)) as usize;
-            });
-            // ascending j: memory order when the forces are accumulated
-            self.list[begin..end].sort_unstable();
+        } else {
+            find_rows(world, self.skin, 0..n, &mut self.start, &mut self.list);
         }
-        self.list.truncate(end);
         self.start.push(self.list.len() as u32);
         self.reference.clear();
-        self.reference.extend_from_slice(&p.position);
+        self.reference
+            .extend_from_slice(&world.particles().position);
         self.builds += 1;
         self.index_walls(world);
     }
 
     /// Finds the particles near a boundary from the reference positions
-    /// (after a build, or after a restore: the rows are not saved).
+    /// (after a build, or after a restore: these rows are not saved).
     pub fn index_walls(&mut self, world: &World) {
         let (p, scene) = (world.particles(), world.scene());
         let w = &mut self.walls;
@@ -122,18 +163,26 @@ impl NeighborList {
         w.start.push(w.pieces.len() as u32);
     }
 
-    /// Calls `f(i, pieces)` for every particle `i` that may touch a
-    /// boundary piece before the next build, ascending, with the indices of
-    /// those pieces.
-    #[inline]
-    pub fn for_each_near_wall(&self, mut f: impl FnMut(usize, &[u32])) {
+    /// How many particles may touch a boundary piece before the next build.
+    pub fn wall_rows(&self) -> usize {
+        self.walls.near.len()
+    }
+
+    /// The first of them (an index for [`NeighborList::wall_row`]) that is
+    /// particle `i` or after it.
+    pub fn wall_rows_before(&self, i: usize) -> usize {
+        self.walls.near.partition_point(|&k| (k as usize) < i)
+    }
+
+    /// The `k`-th of them (ascending) and the indices of the pieces it may
+    /// touch, ascending.
+    #[inline(always)]
+    pub fn wall_row(&self, k: usize) -> (usize, &[u32]) {
         let w = &self.walls;
-        for (k, &i) in w.near.iter().enumerate() {
-            f(
-                i as usize,
-                &w.pieces[w.start[k] as usize..w.start[k + 1] as usize],
-            );
-        }
+        (
+            w.near[k] as usize,
+            &w.pieces[w.start[k] as usize..w.start[k + 1] as usize],
+        )
     }
 
     /// Whether some active particle has moved more than half the skin.

@@ -32,6 +32,10 @@ pub(super) struct BenchArgs {
     /// Also print the cost per particle for N = 512 ... 32768.
     #[arg(long)]
     scaling: bool,
+    /// Also time one MD replica of N = 16384 ... 262144 discs split over 1
+    /// and 2 threads (and all cores).
+    #[arg(long)]
+    split: bool,
     #[command(flatten)]
     common: ScenarioArgs,
 }
@@ -66,6 +70,9 @@ pub(super) fn bench(args: BenchArgs) -> Result<(), Failure> {
     if args.scaling {
         scaling(&args)?;
     }
+    if args.split {
+        split_scaling(&args)?;
+    }
     Ok(())
 }
 
@@ -94,6 +101,14 @@ fn warm(loaded: &LoadedScenario, overrides: &[Override], seed: u64) -> Result<En
     }
 }
 
+/// A pool of one thread, for figures "on one thread".
+fn one_thread() -> Result<rayon::ThreadPool, Failure> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| Failure::run(format!("cannot start a thread: {e}")))
+}
+
 /// Work units per second of `engine` over `steps` steps.
 fn rate(engine: &mut Engine, steps: u64) -> Result<f64, Failure> {
     let start = Instant::now();
@@ -118,9 +133,11 @@ fn system(
         "{}: {n} discs, warm-up {} {}s, then {} × {steps} timed {what}",
         loaded.scenario.name, loaded.scenario.run.warmup, info.time_unit, args.repeat
     );
+    // one thread: a large replica would otherwise split its steps
+    let one = one_thread()?;
     let mut rates = Vec::new();
     for _ in 0..args.repeat {
-        rates.push(rate(&mut engine, steps)?);
+        rates.push(one.install(|| rate(&mut engine, steps))?);
     }
     rates.sort_by(f64::total_cmp);
     let median = rates[rates.len() / 2];
@@ -161,7 +178,11 @@ fn system(
         let done: Vec<Result<(), Failure>> = std::thread::scope(|s| {
             let handles: Vec<_> = engines
                 .iter_mut()
-                .map(|e| s.spawn(move || e.advance(steps).map_err(Failure::run)))
+                .map(|e| {
+                    s.spawn(move || {
+                        one_thread()?.install(|| e.advance(steps).map_err(Failure::run))
+                    })
+                })
                 .collect();
             handles
                 .into_iter()
@@ -222,8 +243,9 @@ fn scaling(args: &BenchArgs) -> Result<(), Failure> {
             let mut engine = warm(&loaded, &overrides, 1)?;
             // about 2e7 units of work per measurement
             let steps = (2e7 / n as f64).ceil() as u64;
+            let one = one_thread()?;
             let mut rates: Vec<f64> = (0..args.repeat.max(3))
-                .map(|_| rate(&mut engine, steps))
+                .map(|_| one.install(|| rate(&mut engine, steps)))
                 .collect::<Result<_, _>>()?;
             rates.sort_by(f64::total_cmp);
             row.push(1e9 / rates[rates.len() / 2]);
@@ -239,6 +261,62 @@ fn scaling(args: &BenchArgs) -> Result<(), Failure> {
                 .join(""),
             hi / lo
         );
+    }
+    Ok(())
+}
+
+/// One large MD replica split over 1 and 2 threads (and all cores, when
+/// more), for N = 16,384 … 262,144 discs in the paper hopper scaled up
+/// (height, obstacle size and height times sqrt(N / 2048)).
+fn split_scaling(args: &BenchArgs) -> Result<(), Failure> {
+    let sizes = [16_384usize, 32_768, 65_536, 131_072, 262_144];
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut pools = vec![1, 2];
+    if cores > 2 {
+        pools.push(cores);
+    }
+    println!(
+        "\none MD replica split over threads (the paper hopper scaled up, dt = 0.01, after 300 time units of settling):"
+    );
+    let head: Vec<String> = pools.iter().map(|t| format!("{t:>2} thr M/s")).collect();
+    println!("{:>8}  {}  parallel efficiency", "N", head.join("  "));
+    for n in sizes {
+        let s = (n as f64 / 2048.0).sqrt();
+        let set = [
+            format!("particles.0.count={n}"),
+            format!("boundaries.0.height={}", 83.0 * s),
+            format!("boundaries.1.diameter={}", 9.296 * s),
+            format!("boundaries.1.height={}", 12.0 * s),
+            "run.warmup=300".to_string(),
+        ];
+        let overrides: Vec<Override> = set
+            .iter()
+            .map(|s| Override::parse(s))
+            .collect::<Result<_, _>>()
+            .map_err(Failure::input)?;
+        let loaded = discflow_scenarios::load_embedded("bench-md-hopper-flow", &overrides)
+            .map_err(Failure::input)?;
+        let mut engine = warm(&loaded, &overrides, 1)?;
+        let steps = (2e7 / n as f64).ceil() as u64;
+        // alternate the pools, best of the repetitions for each
+        let mut best = vec![0.0f64; pools.len()];
+        for _ in 0..args.repeat.max(3) {
+            for (k, &t) in pools.iter().enumerate() {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(t)
+                    .build()
+                    .map_err(|e| Failure::run(format!("cannot start {t} threads: {e}")))?;
+                best[k] = best[k].max(pool.install(|| rate(&mut engine, steps))?);
+            }
+        }
+        let cells: Vec<String> = best.iter().map(|r| format!("{:>10.2}", r / 1e6)).collect();
+        let efficiency: Vec<String> = pools
+            .iter()
+            .zip(&best)
+            .skip(1)
+            .map(|(t, r)| format!("{:.0}% on {t}", 100.0 * r / (*t as f64 * best[0])))
+            .collect();
+        println!("{n:>8}  {}  {}", cells.join("  "), efficiency.join(", "));
     }
     Ok(())
 }

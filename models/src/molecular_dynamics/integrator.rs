@@ -7,7 +7,8 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
-use super::pair_forces::{Touching, add_pair_forces};
+use super::drift::{DriftContext, kick, kick_and_drift};
+use super::forces::{ForceScratch, accelerations};
 use crate::neighbor_list::NeighborList;
 
 /// One replica's MD state, generic over the contact law so that the
@@ -22,8 +23,12 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     neighbors: NeighborList,
     step: u64,
     min_radius: f64,
-    touching: Vec<Touching>,
+    scratch: ForceScratch,
     leaving: Vec<u32>,
+    /// Whether the replica is large enough to split its steps over the
+    /// threads ([`MolecularDynamics::parallel_from`]).
+    parallel: bool,
+    parallel_from: usize,
 }
 
 impl<C: ?Sized + ContactLaw> MdDynamics<C> {
@@ -39,8 +44,10 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             neighbors: NeighborList::new(model.skin),
             step: 0,
             min_radius: f64::INFINITY,
-            touching: Vec::new(),
+            scratch: ForceScratch::default(),
             leaving: Vec::new(),
+            parallel: false,
+            parallel_from: model.parallel_from,
         }
     }
 
@@ -49,42 +56,25 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         &self.neighbors
     }
 
+    /// Whether this step runs split over the threads of the current pool.
+    fn split(&self) -> bool {
+        self.parallel && rayon::current_num_threads() > 1
+    }
+
     /// Accelerations of every particle from the current positions and
-    /// velocities: pair forces from the Verlet list, then the boundary
-    /// contacts of the particles the list found near one, then `F/m − g`.
+    /// velocities ([`accelerations`]).
     fn compute_accelerations(&mut self, world: &World) {
-        let p = world.particles();
-        let acc = &mut self.accel;
-        acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
-        let (x, v, r) = (&p.position, &p.velocity, &p.radius);
-        add_pair_forces(
+        let split = self.split();
+        accelerations(
             &*self.contact,
             &self.neighbors,
-            (x, v, r),
-            world.grid().layout().periodicity(),
-            acc,
-            &mut self.touching,
+            world,
+            &self.inv_mass,
+            self.gravity,
+            &mut self.accel,
+            &mut self.scratch,
+            split,
         );
-        let scene = world.scene();
-        let contact = &self.contact;
-        self.neighbors.for_each_near_wall(|i, pieces| {
-            let (xi, ri) = (x[i], r[i]);
-            let mut fi = acc[i];
-            scene.contacts_among_ids(pieces, xi, ri, |s, damping| {
-                // the mirror image: overlap 2 delta, approach speed 2 v·n
-                let delta = ri - s.distance;
-                let vn = 2.0 * v[i].dot(s.normal);
-                let f = contact.normal_force(2.0 * delta, 2.0 * ri, vn, damping);
-                fi += s.normal * f;
-            });
-            acc[i] = fi;
-        });
-        let g = DVec2::new(0.0, self.gravity);
-        for ((a, m), s) in acc.iter_mut().zip(&self.inv_mass).zip(&p.state) {
-            if *s == ParticleState::Active {
-                *a = *a * *m - g;
-            }
-        }
     }
 
     /// The first half kick and the drift. Notes who crossed the exit (in
@@ -92,40 +82,28 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     /// than half the skin since the list was built; fails when one moves
     /// more than half the smallest radius in a step.
     fn kick_and_drift(&mut self, world: &mut World) -> Result<bool> {
-        let dt = self.dt;
-        let limit = 0.5 * self.min_radius / dt;
-        let mut fastest = (0.0f64, 0usize);
+        let split = self.split();
         let scene = world.scene_arc().clone();
         let periodic = world.grid().layout().periodicity().cloned();
-        let image = |d: DVec2| periodic.as_ref().map_or(d, |p| p.image(d));
-        let reference = self.neighbors.reference();
-        let half_skin2 = 0.25 * self.neighbors.skin() * self.neighbors.skin();
-        let mut stale = reference.len() != world.len();
-        self.leaving.clear();
         let p = world.particles_mut();
-        let particles = p.position.iter_mut().zip(&mut p.velocity).zip(&p.state);
-        for (i, ((x, v), state)) in particles.enumerate() {
-            if *state != ParticleState::Active {
-                continue;
-            }
-            *v += self.accel[i] * (0.5 * dt);
-            *x = scene.wrap(*x + *v * dt);
-            let s2 = v.length_squared();
-            if s2.is_nan() || s2 > fastest.0 {
-                fastest = (s2, i);
-            }
-            if self.recycler.has_left(*x) {
-                self.leaving.push(i as u32);
-            }
-            if !stale && image(*x - reference[i]).length_squared() > half_skin2 {
-                stale = true;
-            }
+        let context = DriftContext {
+            dt: self.dt,
+            accel: &self.accel,
+            state: &p.state,
+            reference: self.neighbors.reference(),
+            half_skin2: 0.25 * self.neighbors.skin() * self.neighbors.skin(),
+            scene: &scene,
+            periodic,
+            recycler: &self.recycler,
+        };
+        let (x, v) = (&mut p.position, &mut p.velocity);
+        let drift = kick_and_drift(&context, x, v, &mut self.leaving, split);
+        let (s2, i) = drift.fastest;
+        let speed = s2.sqrt();
+        if speed.is_nan() || speed > 0.5 * self.min_radius / self.dt || !p.position[i].is_finite() {
+            return Err(self.blow_up(world, i, speed));
         }
-        let speed = fastest.0.sqrt();
-        if speed.is_nan() || speed > limit || !world.particles().position[fastest.1].is_finite() {
-            return Err(self.blow_up(world, fastest.1, speed));
-        }
-        Ok(stale)
+        Ok(drift.stale)
     }
 
     fn blow_up(&self, world: &World, i: usize, speed: f64) -> Error {
@@ -163,7 +141,8 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             .copied()
             .fold(f64::INFINITY, f64::min);
         self.recycler.setup(world)?;
-        self.neighbors.build(world);
+        self.parallel = n >= self.parallel_from;
+        self.neighbors.build(world, self.split());
         self.compute_accelerations(world);
         Ok(())
     }
@@ -172,6 +151,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.accel.capacity() * 16
             + self.inv_mass.capacity() * 8
             + self.neighbors.heap_bytes()
+            + self.scratch.heap_bytes()
             + self.recycler.heap_bytes()
     }
 
@@ -197,6 +177,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         // the list as it was: rebuilding it now would change the order in
         // which forces are summed, and so the last bits of every result
         self.neighbors = s.neighbors;
+        self.parallel = n >= self.parallel_from;
         self.neighbors.index_walls(world);
         self.recycler.restore_waiting(s.waiting, n)?;
         self.step = s.step;
@@ -205,7 +186,6 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
 
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
         self.step += 1;
-        let dt = self.dt;
         let mut rebuild = false;
         self.recycler
             .retry_waiting(world, rng, events, |_| rebuild = true);
@@ -220,17 +200,17 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         }
 
         if rebuild || stale {
-            self.neighbors.build(world);
+            self.neighbors.build(world, self.split());
         }
         self.compute_accelerations(world);
-
-        // second half kick
         let p = world.particles_mut();
-        for i in 0..p.len() {
-            if p.state[i] == ParticleState::Active {
-                p.velocity[i] += self.accel[i] * (0.5 * dt);
-            }
-        }
+        kick(
+            &mut p.velocity,
+            &self.accel,
+            &p.state,
+            self.dt,
+            self.split(),
+        );
         Ok(())
     }
 }
@@ -286,7 +266,7 @@ pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<D
         MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, Recycler::closed());
     md.accel = vec![DVec2::ZERO; world.len()];
     md.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
-    md.neighbors.build(world);
+    md.neighbors.build(world, false);
     md.compute_accelerations(world);
     md.accel
 }

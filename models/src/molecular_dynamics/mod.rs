@@ -3,6 +3,8 @@
 //! and the registry of integrators compiled for a contact law
 //! ([`MdKernel`], [`crate::molecular_dynamics_kernel!`]).
 
+mod drift;
+mod forces;
 mod integrator;
 mod kernel;
 mod pair_forces;
@@ -34,6 +36,7 @@ use serde::{Deserialize, Serialize};
 /// gravity = 1e-4
 /// contact = { type = "LinearSpringDashpot", stiffness = 1.0, damping = 0.5 }
 /// skin = 0.3   # optional
+/// parallel_from = 16384   # optional: one replica on all threads from this N
 /// ```
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -47,10 +50,30 @@ pub struct MolecularDynamics {
     /// Verlet-list skin (units of d).
     #[serde(default = "default_skin")]
     pub skin: f64,
+    /// From how many particles one replica's steps are split over all
+    /// threads of the pool it runs in (the force loop, the kicks and drift,
+    /// the list builds). The results are the same bits either way; only
+    /// the speed changes.
+    #[serde(
+        default = "default_parallel_from",
+        skip_serializing_if = "is_default_parallel_from"
+    )]
+    pub parallel_from: usize,
 }
 
 fn default_skin() -> f64 {
     0.3
+}
+
+/// Below this a step is too short (about 0.4 ms) for splitting to pay.
+pub const PARALLEL_FROM: usize = 16_384;
+
+fn default_parallel_from() -> usize {
+    PARALLEL_FROM
+}
+
+fn is_default_parallel_from(n: &usize) -> bool {
+    *n == PARALLEL_FROM
 }
 
 #[typetag::serde]
@@ -125,6 +148,6 @@ inventory::submit! {
         kind: PluginKind::Model,
         name: "MolecularDynamics",
         summary: "frictionless soft discs: velocity Verlet, gravity, contact law, Verlet list (SPEC §3)",
-        example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin",
+        example: "type = \"MolecularDynamics\"\ndt = 0.001\ngravity = 1e-4\ncontact = { type = \"LinearSpringDashpot\", stiffness = 1.0, damping = 0.5 }\nskin = 0.3   # optional: Verlet-list skin\nparallel_from = 16384   # optional: one replica on all threads from this N",
     }
 }

@@ -1,43 +1,103 @@
 //! The pair-force loop over the Verlet list: the hottest loop of the MD.
+//!
+//! The sum for particle `k` is always taken in the same order: the forces
+//! from partners `i < k` in ascending `i`, then the sum of its own row
+//! (partners `j > k`, ascending) added at once. Pairs that do not touch add
+//! nothing, so any list holding every touching pair gives the same bits —
+//! and so do the two ways of running the loop here, on one thread
+//! ([`add_pair_forces`]) and split over all threads
+//! ([`add_pair_forces_split`]).
 
 use discflow_core::grid::Periodic;
 use discflow_core::{ContactLaw, DVec2};
+use rayon::prelude::*;
 
-use crate::neighbor_list::NeighborList;
+use crate::neighbor_list::{NeighborList, per_task};
 
-/// A pair of the list that touches: the partner, the separation `x_i − x_j`,
-/// its squared length and the contact distance `r_i + r_j`.
+/// A pair of a row that touches: the partner, its place in the row, the
+/// separation `x_i − x_j`, its squared length and the contact distance
+/// `r_i + r_j`.
 #[derive(Clone, Copy, Default)]
 pub(super) struct Touching {
     j: u32,
+    at: u32,
     d: DVec2,
     r2: f64,
     reach: f64,
 }
 
-/// Adds the contact force of every touching pair of `list` to `force`
-/// (`+F` on `i`, `−F` on `j`).
+/// The particles' positions, velocities and radii.
+pub(super) type Discs<'a> = (&'a [DVec2], &'a [DVec2], &'a [f64]);
+
+/// The forces of row `i`: calls `each(place in row, j, F)` for every
+/// touching pair in row order and returns their sum, the force on `i`.
 ///
-/// The sum for particle `k` is always taken in the same order: the forces
-/// from partners `i < k` in ascending `i`, then the sum of its own row
-/// (partners `j > k`, ascending) added at once. Pairs that do not touch add
-/// nothing, so any list holding every touching pair gives the same bits.
-///
-/// Each row is scanned twice: first every entry is tested and the touching
+/// The row is scanned twice: first every entry is tested and the touching
 /// ones are packed into `scratch` without a branch (about a third of a
-/// list's pairs are inside its skin but apart, and the branch on them
+/// list's pairs are inside its skin but apart, and a branch on them
 /// mispredicts), then the forces of the packed ones are computed.
+#[inline(always)]
+fn row_forces<C: ?Sized + ContactLaw>(
+    contact: &C,
+    i: usize,
+    row: &[u32],
+    (x, v, r): Discs,
+    image: &impl Fn(DVec2) -> DVec2,
+    scratch: &mut Vec<Touching>,
+    mut each: impl FnMut(usize, usize, DVec2),
+) -> DVec2 {
+    let (xi, vi, ri) = (x[i], v[i], r[i]);
+    if scratch.len() < row.len() {
+        scratch.resize(row.len(), Touching::default());
+    }
+    let mut m = 0;
+    for (at, &j) in row.iter().enumerate() {
+        let j = j as usize;
+        let d = image(xi - x[j]);
+        let reach = ri + r[j];
+        let r2 = d.length_squared();
+        scratch[m] = Touching {
+            j: j as u32,
+            at: at as u32,
+            d,
+            r2,
+            reach,
+        };
+        // kept when it touches, overwritten by the next entry otherwise
+        m += (r2 < reach * reach && r2 > 0.0) as usize;
+    }
+    let mut fi = DVec2::ZERO;
+    for t in &scratch[..m] {
+        let j = t.j as usize;
+        let dist = t.r2.sqrt();
+        let normal = t.d / dist;
+        let f = contact.normal_force(t.reach - dist, t.reach, (vi - v[j]).dot(normal), 1.0);
+        let fv = normal * f;
+        fi += fv;
+        each(t.at as usize, j, fv);
+    }
+    fi
+}
+
+fn check(list: &NeighborList, discs: Discs, force: &[DVec2]) {
+    let n = discs.0.len();
+    assert!(discs.1.len() == n && discs.2.len() == n && force.len() == n && list.rows() <= n);
+}
+
+/// Adds the contact force of every touching pair of `list` to `force`
+/// (`+F` on `i`, `−F` on `j`), on this thread.
 pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
-    (x, v, r): (&[DVec2], &[DVec2], &[f64]),
+    discs: Discs,
     periodic: Option<&Periodic>,
     force: &mut [DVec2],
     scratch: &mut Vec<Touching>,
 ) {
+    check(list, discs, force);
     match periodic {
-        Some(p) => rows(contact, list, (x, v, r), |d| p.image(d), force, scratch),
-        None => rows(contact, list, (x, v, r), |d| d, force, scratch),
+        Some(p) => rows(contact, list, discs, &|d| p.image(d), force, scratch),
+        None => rows(contact, list, discs, &|d| d, force, scratch),
     }
 }
 
@@ -45,44 +105,111 @@ pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
 fn rows<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
-    (x, v, r): (&[DVec2], &[DVec2], &[f64]),
-    image: impl Fn(DVec2) -> DVec2,
+    discs: Discs,
+    image: &impl Fn(DVec2) -> DVec2,
     force: &mut [DVec2],
     scratch: &mut Vec<Touching>,
 ) {
-    let n = x.len();
-    assert!(v.len() == n && r.len() == n && force.len() == n && list.rows() <= n);
     for i in 0..list.rows() {
-        let (xi, vi, ri) = (x[i], v[i], r[i]);
-        let row = list.of(i);
-        if scratch.len() < row.len() {
-            scratch.resize(row.len(), Touching::default());
-        }
-        let mut m = 0;
-        for &j in row {
-            let j = j as usize;
-            let d = image(xi - x[j]);
-            let reach = ri + r[j];
-            let r2 = d.length_squared();
-            scratch[m] = Touching {
-                j: j as u32,
-                d,
-                r2,
-                reach,
-            };
-            // kept when it touches, overwritten by the next entry otherwise
-            m += (r2 < reach * reach && r2 > 0.0) as usize;
-        }
-        let mut fi = DVec2::ZERO;
-        for t in &scratch[..m] {
-            let j = t.j as usize;
-            let dist = t.r2.sqrt();
-            let normal = t.d / dist;
-            let f = contact.normal_force(t.reach - dist, t.reach, (vi - v[j]).dot(normal), 1.0);
-            let fv = normal * f;
-            fi += fv;
-            force[j] -= fv;
-        }
+        let fi = row_forces(contact, i, list.of(i), discs, image, scratch, |_, j, fv| {
+            force[j] -= fv
+        });
         force[i] += fi;
     }
+}
+
+/// Working arrays of [`add_pair_forces_split`], kept between steps: for
+/// each block of rows and each block of partners, the touching pairs
+/// `(j, F)` of those rows with partners there, in row order; and each
+/// row's sum.
+#[derive(Default)]
+pub(super) struct SplitScratch {
+    buckets: Vec<Vec<(u32, DVec2)>>,
+    row_sum: Vec<DVec2>,
+}
+
+impl SplitScratch {
+    pub(super) fn heap_bytes(&self) -> usize {
+        self.buckets
+            .iter()
+            .map(|b| b.capacity() * 24)
+            .sum::<usize>()
+            + self.buckets.capacity() * 24
+            + self.row_sum.capacity() * 16
+    }
+}
+
+/// [`add_pair_forces`] on all threads of the current pool, with the same
+/// bits. The particles are cut into blocks of consecutive indices. First,
+/// a task per block of rows computes its rows' pair forces — each row's
+/// sum as on one thread — and files each force under the block of its
+/// partner `j`. Then a task per block of partners takes, for each of its
+/// particles, `0 − F(i1, k) − F(i2, k) …` from the files of the row blocks
+/// in ascending order (so in ascending `i`), then adds the particle's own
+/// row sum: the order of the one-thread loop. The same task then calls
+/// `finish(first, forces)` on its block (particles `first, first + 1, …`),
+/// so that what follows per particle costs no second pass over the
+/// threads. `force` must be zero.
+pub(super) fn add_pair_forces_split<C: ?Sized + ContactLaw>(
+    contact: &C,
+    list: &NeighborList,
+    discs: Discs,
+    periodic: Option<&Periodic>,
+    force: &mut [DVec2],
+    s: &mut SplitScratch,
+    finish: impl Fn(usize, &mut [DVec2]) + Sync,
+) {
+    check(list, discs, force);
+    match periodic {
+        Some(p) => split(contact, list, discs, &|d| p.image(d), force, s, finish),
+        None => split(contact, list, discs, &|d| d, force, s, finish),
+    }
+}
+
+fn split<C: ?Sized + ContactLaw>(
+    contact: &C,
+    list: &NeighborList,
+    discs: Discs,
+    image: &(impl Fn(DVec2) -> DVec2 + Sync),
+    force: &mut [DVec2],
+    s: &mut SplitScratch,
+    finish: impl Fn(usize, &mut [DVec2]) + Sync,
+) {
+    let n = list.rows();
+    let per = per_task(n.max(1));
+    let blocks = n.div_ceil(per);
+    s.buckets.resize_with(blocks * blocks, Vec::new);
+    s.row_sum.resize(n, DVec2::ZERO);
+    s.buckets
+        .par_chunks_mut(blocks.max(1))
+        .zip(s.row_sum.par_chunks_mut(per))
+        .enumerate()
+        .for_each(|(b, (files, sums))| {
+            files.iter_mut().for_each(Vec::clear);
+            let mut scratch = Vec::new();
+            for (i, sum) in (b * per..).zip(sums) {
+                *sum = row_forces(
+                    contact,
+                    i,
+                    list.of(i),
+                    discs,
+                    image,
+                    &mut scratch,
+                    |_, j, fv| files[j / per].push((j as u32, fv)),
+                );
+            }
+        });
+    let (buckets, row_sum) = (&s.buckets, &s.row_sum);
+    force.par_chunks_mut(per).enumerate().for_each(|(t, out)| {
+        let first = t * per;
+        for b in 0..blocks {
+            for &(j, fv) in &buckets[b * blocks + t] {
+                out[j as usize - first] -= fv;
+            }
+        }
+        for (total, sum) in out.iter_mut().zip(&row_sum[first..]) {
+            *total += *sum;
+        }
+        finish(first, out);
+    });
 }

@@ -1,0 +1,136 @@
+//! The kicks and the drift of velocity Verlet, on this thread or split over
+//! all threads (each particle on its own, so the same bits either way).
+
+use discflow_core::grid::Periodic;
+use discflow_core::{DVec2, ParticleState, Recycler, Scene};
+use rayon::prelude::*;
+
+use crate::neighbor_list::per_task;
+
+/// What the drift reads besides the particles it moves.
+pub(super) struct DriftContext<'a> {
+    pub dt: f64,
+    pub accel: &'a [DVec2],
+    pub state: &'a [ParticleState],
+    /// Positions at the last Verlet build.
+    pub reference: &'a [DVec2],
+    pub half_skin2: f64,
+    pub scene: &'a Scene,
+    pub periodic: Option<Periodic>,
+    pub recycler: &'a Recycler,
+}
+
+/// What the drift found: the fastest particle (squared speed, index; a
+/// NaN speed wins) and whether one moved more than half the skin.
+#[derive(Clone, Copy)]
+pub(super) struct Drift {
+    pub fastest: (f64, usize),
+    pub stale: bool,
+}
+
+impl Drift {
+    const NONE: Drift = Drift {
+        fastest: (0.0, 0),
+        stale: false,
+    };
+
+    /// The result of two runs of particles, `self` before `later`: the
+    /// same as one run over both.
+    fn then(self, later: Drift) -> Drift {
+        let s2 = later.fastest.0;
+        Drift {
+            fastest: if s2.is_nan() || s2 > self.fastest.0 {
+                later.fastest
+            } else {
+                self.fastest
+            },
+            stale: self.stale || later.stale,
+        }
+    }
+}
+
+/// Half kick and drift of the particles `first, first + 1, …` (`x`, `v`),
+/// noting in `leaving` who crossed the exit, ascending.
+fn drift_run(
+    c: &DriftContext,
+    first: usize,
+    x: &mut [DVec2],
+    v: &mut [DVec2],
+    leaving: &mut Vec<u32>,
+) -> Drift {
+    let image = |d: DVec2| c.periodic.as_ref().map_or(d, |p| p.image(d));
+    let mut out = Drift {
+        stale: c.reference.len() != c.state.len(),
+        ..Drift::NONE
+    };
+    for (i, (x, v)) in (first..).zip(x.iter_mut().zip(v.iter_mut())) {
+        if c.state[i] != ParticleState::Active {
+            continue;
+        }
+        *v += c.accel[i] * (0.5 * c.dt);
+        *x = c.scene.wrap(*x + *v * c.dt);
+        let s2 = v.length_squared();
+        if s2.is_nan() || s2 > out.fastest.0 {
+            out.fastest = (s2, i);
+        }
+        if c.recycler.has_left(*x) {
+            leaving.push(i as u32);
+        }
+        if !out.stale && image(*x - c.reference[i]).length_squared() > c.half_skin2 {
+            out.stale = true;
+        }
+    }
+    out
+}
+
+/// The first half kick and the drift of every active particle.
+pub(super) fn kick_and_drift(
+    c: &DriftContext,
+    x: &mut [DVec2],
+    v: &mut [DVec2],
+    leaving: &mut Vec<u32>,
+    parallel: bool,
+) -> Drift {
+    leaving.clear();
+    if !parallel {
+        return drift_run(c, 0, x, v, leaving);
+    }
+    let per = per_task(x.len());
+    let runs: Vec<(Drift, Vec<u32>)> = x
+        .par_chunks_mut(per)
+        .zip(v.par_chunks_mut(per))
+        .enumerate()
+        .map(|(t, (x, v))| {
+            let mut left = Vec::new();
+            (drift_run(c, t * per, x, v, &mut left), left)
+        })
+        .collect();
+    let mut all = Drift::NONE;
+    for (d, left) in runs {
+        all = all.then(d);
+        leaving.extend(left);
+    }
+    all
+}
+
+/// The second half kick of every active particle.
+pub(super) fn kick(
+    v: &mut [DVec2],
+    accel: &[DVec2],
+    state: &[ParticleState],
+    dt: f64,
+    parallel: bool,
+) {
+    let one = |(v, (a, s)): (&mut DVec2, (&DVec2, &ParticleState))| {
+        if *s == ParticleState::Active {
+            *v += *a * (0.5 * dt);
+        }
+    };
+    if parallel {
+        v.par_iter_mut()
+            .zip(accel.par_iter().zip(state))
+            .for_each(one);
+    } else {
+        v.iter_mut().zip(accel.iter().zip(state)).for_each(one);
+    }
+}

@@ -1,0 +1,98 @@
+//! Accelerations from the current state: pair contacts, boundary contacts,
+//! gravity — on this thread or split over all threads, with the same bits.
+
+use discflow_core::{ContactLaw, DVec2, ParticleState, World};
+
+use super::pair_forces::{SplitScratch, Touching, add_pair_forces, add_pair_forces_split};
+use crate::neighbor_list::NeighborList;
+
+/// Working arrays kept between steps.
+#[derive(Default)]
+pub(super) struct ForceScratch {
+    touching: Vec<Touching>,
+    split: SplitScratch,
+}
+
+impl ForceScratch {
+    pub(super) fn heap_bytes(&self) -> usize {
+        self.touching.capacity() * std::mem::size_of::<Touching>() + self.split.heap_bytes()
+    }
+}
+
+/// Fills `acc` with every particle's acceleration: the pair forces from
+/// the Verlet list, then the contacts of the particles the list found near
+/// a boundary (mirror images), then `F/m − g` for the active ones.
+/// `parallel` (the list built with it): on all threads of the current pool.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn accelerations<C: ?Sized + ContactLaw>(
+    contact: &C,
+    neighbors: &NeighborList,
+    world: &World,
+    inv_mass: &[f64],
+    gravity: f64,
+    acc: &mut [DVec2],
+    scratch: &mut ForceScratch,
+    parallel: bool,
+) {
+    let p = world.particles();
+    let discs = (&p.position[..], &p.velocity[..], &p.radius[..]);
+    let periodic = world.grid().layout().periodicity();
+    let scene = world.scene();
+    // the mirror-image contacts of wall row k, added to the pair force f
+    let wall = |k: usize, mut f: DVec2| {
+        let (i, pieces) = neighbors.wall_row(k);
+        let (xi, vi, ri) = (discs.0[i], discs.1[i], discs.2[i]);
+        scene.contacts_among_ids(pieces, xi, ri, |s, damping| {
+            // the mirror image: overlap 2 delta, approach speed 2 v·n
+            let delta = ri - s.distance;
+            let vn = 2.0 * vi.dot(s.normal);
+            f += s.normal * contact.normal_force(2.0 * delta, 2.0 * ri, vn, damping);
+        });
+        f
+    };
+    let g = DVec2::new(0.0, gravity);
+    let weigh = |(a, (m, s)): (&mut DVec2, (&f64, &ParticleState))| {
+        if *s == ParticleState::Active {
+            *a = *a * *m - g;
+        }
+    };
+    acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
+    if parallel {
+        // walls and F/m − g in the task that summed the block's pair forces
+        let finish = |first: usize, out: &mut [DVec2]| {
+            let rows =
+                neighbors.wall_rows_before(first)..neighbors.wall_rows_before(first + out.len());
+            for k in rows {
+                let i = neighbors.wall_row(k).0;
+                out[i - first] = wall(k, out[i - first]);
+            }
+            let own = inv_mass[first..].iter().zip(&p.state[first..]);
+            out.iter_mut().zip(own).for_each(weigh);
+        };
+        add_pair_forces_split(
+            contact,
+            neighbors,
+            discs,
+            periodic,
+            acc,
+            &mut scratch.split,
+            finish,
+        );
+    } else {
+        add_pair_forces(
+            contact,
+            neighbors,
+            discs,
+            periodic,
+            acc,
+            &mut scratch.touching,
+        );
+        for k in 0..neighbors.wall_rows() {
+            let i = neighbors.wall_row(k).0;
+            acc[i] = wall(k, acc[i]);
+        }
+        acc.iter_mut()
+            .zip(inv_mass.iter().zip(&p.state))
+            .for_each(weigh);
+    }
+}
