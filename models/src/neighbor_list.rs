@@ -9,6 +9,11 @@ use serde::{Deserialize, Serialize};
 /// moved more than half the skin since the build: then no pair outside the
 /// list can touch.
 ///
+/// Every entry is below the number of rows ([`NeighborList::rows`]): the
+/// force loop relies on it to skip bounds checks. [`NeighborList::build`]
+/// takes the entries from the grid; a list read back from a checkpoint must
+/// pass [`NeighborList::fits`] before it is used.
+///
 /// With them, the particles near a boundary: for each, the pieces it can
 /// touch before the next build ([`discflow_core::Scene::pieces_within`]),
 /// so that the others look up no boundary at all on a step.

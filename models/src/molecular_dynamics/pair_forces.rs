@@ -50,13 +50,23 @@ fn row_forces<C: ?Sized + ContactLaw>(
     if scratch.len() < row.len() {
         scratch.resize(row.len(), Touching::default());
     }
+    // The accesses below skip their bounds checks (12% of the MD step):
+    // every entry of a list is below its number of rows, which `check`
+    // asserts is at most the length of the arrays (NeighborList's
+    // invariant: `build` takes the entries from the grid, a restored list
+    // is checked by `fits`); `m` counts kept entries, so it stays below
+    // `row.len() <= scratch.len()`.
+    debug_assert!(row.iter().all(|&j| (j as usize) < x.len()));
     let mut m = 0;
     for (at, &j) in row.iter().enumerate() {
         let j = j as usize;
-        let d = image(xi - x[j]);
-        let reach = ri + r[j];
+        // SAFETY: j < rows <= x.len() = r.len() (above)
+        let (xj, rj) = unsafe { (*x.get_unchecked(j), *r.get_unchecked(j)) };
+        let d = image(xi - xj);
+        let reach = ri + rj;
         let r2 = d.length_squared();
-        scratch[m] = Touching {
+        // SAFETY: m <= at < row.len() <= scratch.len()
+        *unsafe { scratch.get_unchecked_mut(m) } = Touching {
             j: j as u32,
             at: at as u32,
             d,
@@ -71,7 +81,9 @@ fn row_forces<C: ?Sized + ContactLaw>(
         let j = t.j as usize;
         let dist = t.r2.sqrt();
         let normal = t.d / dist;
-        let f = contact.normal_force(t.reach - dist, t.reach, (vi - v[j]).dot(normal), 1.0);
+        // SAFETY: j < rows <= v.len() (above)
+        let vj = unsafe { *v.get_unchecked(j) };
+        let f = contact.normal_force(t.reach - dist, t.reach, (vi - vj).dot(normal), 1.0);
         let fv = normal * f;
         fi += fv;
         each(t.at as usize, j, fv);
@@ -112,7 +124,8 @@ fn rows<C: ?Sized + ContactLaw>(
 ) {
     for i in 0..list.rows() {
         let fi = row_forces(contact, i, list.of(i), discs, image, scratch, |_, j, fv| {
-            force[j] -= fv
+            // SAFETY: j is an entry of the list, below rows <= force.len()
+            *unsafe { force.get_unchecked_mut(j) } -= fv
         });
         force[i] += fi;
     }
