@@ -57,7 +57,8 @@ fn find_rows(
             continue;
         }
         if list.len() < end + block {
-            list.resize(end + block, 0);
+            // doubling: a handful of fills a build, not one a row
+            list.resize((end + block).max(2 * list.len()), 0);
         }
         let (xi, ri, begin) = (p.position[i], p.radius[i], end);
         grid.for_each_near(xi, |s| {
