@@ -14,16 +14,12 @@ use rayon::prelude::*;
 
 use crate::neighbor_list::{NeighborList, per_task};
 
-/// A pair of a row that touches: the partner, its place in the row, the
-/// separation `x_i − x_j`, its squared length and the contact distance
-/// `r_i + r_j`.
+/// A pair of a row that touches: the partner and its place in the row
+/// (the separation is computed again from them: cheaper than storing it).
 #[derive(Clone, Copy, Default)]
 pub(super) struct Touching {
     j: u32,
     at: u32,
-    d: DVec2,
-    r2: f64,
-    reach: f64,
 }
 
 /// The particles' positions, velocities and radii.
@@ -69,9 +65,6 @@ fn row_forces<C: ?Sized + ContactLaw>(
         *unsafe { scratch.get_unchecked_mut(m) } = Touching {
             j: j as u32,
             at: at as u32,
-            d,
-            r2,
-            reach,
         };
         // kept when it touches, overwritten by the next entry otherwise
         m += (r2 < reach * reach && r2 > 0.0) as usize;
@@ -79,11 +72,13 @@ fn row_forces<C: ?Sized + ContactLaw>(
     let mut fi = DVec2::ZERO;
     for t in &scratch[..m] {
         let j = t.j as usize;
-        let dist = t.r2.sqrt();
-        let normal = t.d / dist;
-        // SAFETY: j < rows <= v.len() (above)
-        let vj = unsafe { *v.get_unchecked(j) };
-        let f = contact.normal_force(t.reach - dist, t.reach, (vi - vj).dot(normal), 1.0);
+        // SAFETY: j < rows <= x.len() = v.len() = r.len() (above)
+        let (xj, vj, rj) = unsafe { (*x.get_unchecked(j), *v.get_unchecked(j), *r.get_unchecked(j)) };
+        let d = image(xi - xj);
+        let reach = ri + rj;
+        let dist = d.length_squared().sqrt();
+        let normal = d / dist;
+        let f = contact.normal_force(reach - dist, reach, (vi - vj).dot(normal), 1.0);
         let fv = normal * f;
         fi += fv;
         each(t.at as usize, j, fv);
