@@ -202,6 +202,19 @@ fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
 
 #[test]
 fn molecular_dynamics_replica_killed_with_sigkill_resumes_byte_identical() {
+    md_resumes_byte_identical(&[]);
+}
+
+#[test]
+fn a_split_md_replica_killed_with_sigkill_resumes_byte_identical() {
+    // parallel_from = 0: each replica's steps split over the two threads,
+    // restored from a checkpoint into the split path
+    md_resumes_byte_identical(&["--set", "model.parallel_from=0"]);
+}
+
+/// Kills an MD run (with the `extra` arguments) during its measurement
+/// window, resumes it and compares with a run that was never interrupted.
+fn md_resumes_byte_identical(extra: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let base = [
         "run",
@@ -224,7 +237,11 @@ fn molecular_dynamics_replica_killed_with_sigkill_resumes_byte_identical() {
         "2",
     ]
     .map(String::from);
-    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let base: Vec<&str> = base
+        .iter()
+        .map(String::as_str)
+        .chain(extra.iter().copied())
+        .collect();
     let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
     let o = run(&args(&base, &whole));
     assert!(o.status.success(), "{}", stderr(&o));

@@ -73,7 +73,13 @@ fn row_forces<C: ?Sized + ContactLaw>(
     for t in &scratch[..m] {
         let j = t.j as usize;
         // SAFETY: j < rows <= x.len() = v.len() = r.len() (above)
-        let (xj, vj, rj) = unsafe { (*x.get_unchecked(j), *v.get_unchecked(j), *r.get_unchecked(j)) };
+        let (xj, vj, rj) = unsafe {
+            (
+                *x.get_unchecked(j),
+                *v.get_unchecked(j),
+                *r.get_unchecked(j),
+            )
+        };
         let d = image(xi - xj);
         let reach = ri + rj;
         let dist = d.length_squared().sqrt();
