@@ -59,15 +59,21 @@ fn drift_run(
     leaving: &mut Vec<u32>,
 ) -> Drift {
     let image = |d: DVec2| c.periodic.as_ref().map_or(d, |p| p.image(d));
+    let run = first..first + x.len();
+    let (accel, state) = (&c.accel[run.clone()], &c.state[run.clone()]);
+    // a list built for other particles (none yet) is stale from the start
+    let complete = c.reference.len() == c.state.len();
+    let reference = if complete { &c.reference[run] } else { accel };
     let mut out = Drift {
-        stale: c.reference.len() != c.state.len(),
+        stale: !complete,
         ..Drift::NONE
     };
-    for (i, (x, v)) in (first..).zip(x.iter_mut().zip(v.iter_mut())) {
-        if c.state[i] != ParticleState::Active {
+    let others = accel.iter().zip(state).zip(reference);
+    for (i, ((x, v), ((a, s), x0))) in (first..).zip(x.iter_mut().zip(v.iter_mut()).zip(others)) {
+        if *s != ParticleState::Active {
             continue;
         }
-        *v += c.accel[i] * (0.5 * c.dt);
+        *v += *a * (0.5 * c.dt);
         *x = c.scene.wrap(*x + *v * c.dt);
         let s2 = v.length_squared();
         if s2.is_nan() || s2 > out.fastest.0 {
@@ -76,7 +82,7 @@ fn drift_run(
         if c.recycler.has_left(*x) {
             leaving.push(i as u32);
         }
-        if !out.stale && image(*x - c.reference[i]).length_squared() > c.half_skin2 {
+        if !out.stale && image(*x - *x0).length_squared() > c.half_skin2 {
             out.stale = true;
         }
     }
