@@ -56,7 +56,6 @@ pub(super) fn accelerations<C: ?Sized + ContactLaw>(
             *a = *a * *m - g;
         }
     };
-    acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
     if parallel {
         // walls and F/m − g in the task that summed the block's pair forces
         let finish = |first: usize, out: &mut [DVec2]| {
@@ -79,6 +78,7 @@ pub(super) fn accelerations<C: ?Sized + ContactLaw>(
             finish,
         );
     } else {
+        acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
         add_pair_forces(
             contact,
             neighbors,

@@ -163,7 +163,7 @@ impl SplitScratch {
 /// row sum: the order of the one-thread loop. The same task then calls
 /// `finish(first, forces)` on its block (particles `first, first + 1, …`),
 /// so that what follows per particle costs no second pass over the
-/// threads. `force` must be zero.
+/// threads. `force` is overwritten (each task zeroes its block first).
 pub(super) fn add_pair_forces_split<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
@@ -216,6 +216,7 @@ fn split<C: ?Sized + ContactLaw>(
     let (buckets, row_sum) = (&s.buckets, &s.row_sum);
     force.par_chunks_mut(per).enumerate().for_each(|(t, out)| {
         let first = t * per;
+        out.iter_mut().for_each(|f| *f = DVec2::ZERO);
         for b in 0..blocks {
             for &(j, fv) in &buckets[b * blocks + t] {
                 out[j as usize - first] -= fv;
