@@ -221,15 +221,16 @@ impl Scene {
     #[inline(always)]
     pub(crate) fn pieces_near_cell(&self, coords: (i32, i32)) -> &[Piece] {
         if self.layout.in_grid(coords) {
-            let cell = self.layout.index(coords);
-            let (a, b) = (
-                self.cell_start[cell] as usize,
-                self.cell_start[cell + 1] as usize,
-            );
-            &self.cell_pieces[a..b]
+            &self.cell_pieces[self.cell_range(self.layout.index(coords))]
         } else {
             &self.all
         }
+    }
+
+    /// Where cell `cell`'s entries are in `cell_pieces` and `cell_piece_ids`.
+    #[inline(always)]
+    fn cell_range(&self, cell: usize) -> std::ops::Range<usize> {
+        self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize
     }
 
     /// Calls `f` with the surface and the damping factor of every piece a
@@ -270,9 +271,7 @@ impl Scene {
             // a cell's list holds every piece a disc centred in it can touch
             for iy in lo.1..=hi.1 {
                 for ix in lo.0..=hi.0 {
-                    let cell = self.layout.index((ix, iy));
-                    let ids = &self.cell_piece_ids
-                        [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize];
+                    let ids = &self.cell_piece_ids[self.cell_range(self.layout.index((ix, iy)))];
                     out.extend(ids.iter().copied().filter(|&k| near(k)));
                 }
             }

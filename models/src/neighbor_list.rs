@@ -191,23 +191,6 @@ impl NeighborList {
         )
     }
 
-    /// Whether some active particle has moved more than half the skin.
-    pub fn stale(&self, world: &World) -> bool {
-        let p = world.particles();
-        if self.reference.len() != p.len() {
-            return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
-        let grid = world.grid();
-        p.position
-            .iter()
-            .zip(&self.reference)
-            .zip(&p.state)
-            .any(|((x, x0), s)| {
-                *s == ParticleState::Active && grid.image(*x - *x0).length_squared() > limit
-            })
-    }
-
     /// The number of rows: `N` once built, 0 before.
     #[inline(always)]
     pub fn rows(&self) -> usize {

@@ -101,12 +101,12 @@ fn warm(loaded: &LoadedScenario, overrides: &[Override], seed: u64) -> Result<En
     }
 }
 
-/// A pool of one thread, for figures "on one thread".
-fn one_thread() -> Result<rayon::ThreadPool, Failure> {
+/// A pool of `t` threads (one for the figures "on one thread").
+fn pool_of(t: usize) -> Result<rayon::ThreadPool, Failure> {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(t)
         .build()
-        .map_err(|e| Failure::run(format!("cannot start a thread: {e}")))
+        .map_err(|e| Failure::run(format!("cannot start a pool of {t} thread(s): {e}")))
 }
 
 /// Work units per second of `engine` over `steps` steps.
@@ -134,7 +134,7 @@ fn system(
         loaded.scenario.name, loaded.scenario.run.warmup, info.time_unit, args.repeat
     );
     // one thread: a large replica would otherwise split its steps
-    let one = one_thread()?;
+    let one = pool_of(1)?;
     let mut rates = Vec::new();
     for _ in 0..args.repeat {
         rates.push(one.install(|| rate(&mut engine, steps))?);
@@ -179,9 +179,7 @@ fn system(
             let handles: Vec<_> = engines
                 .iter_mut()
                 .map(|e| {
-                    s.spawn(move || {
-                        one_thread()?.install(|| e.advance(steps).map_err(Failure::run))
-                    })
+                    s.spawn(move || pool_of(1)?.install(|| e.advance(steps).map_err(Failure::run)))
                 })
                 .collect();
             handles
@@ -243,7 +241,7 @@ fn scaling(args: &BenchArgs) -> Result<(), Failure> {
             let mut engine = warm(&loaded, &overrides, 1)?;
             // about 2e7 units of work per measurement
             let steps = (2e7 / n as f64).ceil() as u64;
-            let one = one_thread()?;
+            let one = pool_of(1)?;
             let mut rates: Vec<f64> = (0..args.repeat.max(3))
                 .map(|_| one.install(|| rate(&mut engine, steps)))
                 .collect::<Result<_, _>>()?;
@@ -278,6 +276,10 @@ fn split_scaling(args: &BenchArgs) -> Result<(), Failure> {
     println!(
         "\none MD replica split over threads (the paper hopper scaled up, dt = 0.01, after 300 time units of settling):"
     );
+    let thread_pools = pools
+        .iter()
+        .map(|&t| pool_of(t))
+        .collect::<Result<Vec<_>, _>>()?;
     let head: Vec<String> = pools.iter().map(|t| format!("{t:>2} thr M/s")).collect();
     println!("{:>8}  {}  parallel efficiency", "N", head.join("  "));
     for n in sizes {
@@ -301,11 +303,7 @@ fn split_scaling(args: &BenchArgs) -> Result<(), Failure> {
         // alternate the pools, best of the repetitions for each
         let mut best = vec![0.0f64; pools.len()];
         for _ in 0..args.repeat.max(3) {
-            for (k, &t) in pools.iter().enumerate() {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build()
-                    .map_err(|e| Failure::run(format!("cannot start {t} threads: {e}")))?;
+            for (k, pool) in thread_pools.iter().enumerate() {
                 best[k] = best[k].max(pool.install(|| rate(&mut engine, steps))?);
             }
         }

@@ -34,18 +34,20 @@ impl Drift {
         stale: false,
     };
 
+    /// Notes particle `i` at squared speed `s2`, met after those before.
+    #[inline(always)]
+    fn meet(&mut self, s2: f64, i: usize) {
+        if s2.is_nan() || s2 > self.fastest.0 {
+            self.fastest = (s2, i);
+        }
+    }
+
     /// The result of two runs of particles, `self` before `later`: the
     /// same as one run over both.
-    fn then(self, later: Drift) -> Drift {
-        let s2 = later.fastest.0;
-        Drift {
-            fastest: if s2.is_nan() || s2 > self.fastest.0 {
-                later.fastest
-            } else {
-                self.fastest
-            },
-            stale: self.stale || later.stale,
-        }
+    fn then(mut self, later: Drift) -> Drift {
+        self.meet(later.fastest.0, later.fastest.1);
+        self.stale |= later.stale;
+        self
     }
 }
 
@@ -75,10 +77,7 @@ fn drift_run(
         }
         *v += *a * (0.5 * c.dt);
         *x = c.scene.wrap(*x + *v * c.dt);
-        let s2 = v.length_squared();
-        if s2.is_nan() || s2 > out.fastest.0 {
-            out.fastest = (s2, i);
-        }
+        out.meet(v.length_squared(), i);
         if c.recycler.has_left(*x) {
             leaving.push(i as u32);
         }

@@ -22,7 +22,7 @@ impl ForceScratch {
 /// Fills `acc` with every particle's acceleration: the pair forces from
 /// the Verlet list, then the contacts of the particles the list found near
 /// a boundary (mirror images), then `F/m − g` for the active ones.
-/// `parallel` (the list built with it): on all threads of the current pool.
+/// `parallel`: on all threads of the current pool (the same bits).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn accelerations<C: ?Sized + ContactLaw>(
     contact: &C,

@@ -25,9 +25,8 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     min_radius: f64,
     scratch: ForceScratch,
     leaving: Vec<u32>,
-    /// Whether the replica is large enough to split its steps over the
-    /// threads ([`MolecularDynamics::parallel_from`]).
-    parallel: bool,
+    /// From this many particles the steps split over the threads
+    /// ([`MolecularDynamics::parallel_from`]).
     parallel_from: usize,
 }
 
@@ -46,7 +45,6 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             min_radius: f64::INFINITY,
             scratch: ForceScratch::default(),
             leaving: Vec::new(),
-            parallel: false,
             parallel_from: model.parallel_from,
         }
     }
@@ -56,9 +54,11 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         &self.neighbors
     }
 
-    /// Whether this step runs split over the threads of the current pool.
+    /// Whether this step runs split over the threads of the current pool:
+    /// a large replica (`accel` holds one entry a particle once set up) in
+    /// a pool of more than one thread.
     fn split(&self) -> bool {
-        self.parallel && rayon::current_num_threads() > 1
+        self.accel.len() >= self.parallel_from && rayon::current_num_threads() > 1
     }
 
     /// Accelerations of every particle from the current positions and
@@ -141,7 +141,6 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             .copied()
             .fold(f64::INFINITY, f64::min);
         self.recycler.setup(world)?;
-        self.parallel = n >= self.parallel_from;
         self.neighbors.build(world, self.split());
         self.compute_accelerations(world);
         Ok(())
@@ -174,10 +173,9 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             )));
         }
         self.accel = s.accel;
-        // the list as it was: rebuilding it now would change the order in
-        // which forces are summed, and so the last bits of every result
+        // the list as it was, so that it is rebuilt on the same steps as in
+        // a run never interrupted (its contents change no bit of a force)
         self.neighbors = s.neighbors;
-        self.parallel = n >= self.parallel_from;
         self.neighbors.index_walls(world);
         self.recycler.restore_waiting(s.waiting, n)?;
         self.step = s.step;

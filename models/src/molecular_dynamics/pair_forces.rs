@@ -14,19 +14,18 @@ use rayon::prelude::*;
 
 use crate::neighbor_list::{NeighborList, per_task};
 
-/// A pair of a row that touches: the partner and its place in the row
-/// (the separation is computed again from them: cheaper than storing it).
+/// A pair of a row that touches, by its partner (the separation is
+/// computed again from it: cheaper than storing it).
 #[derive(Clone, Copy, Default)]
 pub(super) struct Touching {
     j: u32,
-    at: u32,
 }
 
 /// The particles' positions, velocities and radii.
 pub(super) type Discs<'a> = (&'a [DVec2], &'a [DVec2], &'a [f64]);
 
-/// The forces of row `i`: calls `each(place in row, j, F)` for every
-/// touching pair in row order and returns their sum, the force on `i`.
+/// The forces of row `i`: calls `each(j, F)` for every touching pair in
+/// row order and returns their sum, the force on `i`.
 ///
 /// The row is scanned twice: first every entry is tested and the touching
 /// ones are packed into `scratch` without a branch (about a third of a
@@ -40,7 +39,7 @@ fn row_forces<C: ?Sized + ContactLaw>(
     (x, v, r): Discs,
     image: &impl Fn(DVec2) -> DVec2,
     scratch: &mut Vec<Touching>,
-    mut each: impl FnMut(usize, usize, DVec2),
+    mut each: impl FnMut(usize, DVec2),
 ) -> DVec2 {
     let (xi, vi, ri) = (x[i], v[i], r[i]);
     if scratch.len() < row.len() {
@@ -50,22 +49,19 @@ fn row_forces<C: ?Sized + ContactLaw>(
     // every entry of a list is below its number of rows, which `check`
     // asserts is at most the length of the arrays (NeighborList's
     // invariant: `build` takes the entries from the grid, a restored list
-    // is checked by `fits`); `m` counts kept entries, so it stays below
-    // `row.len() <= scratch.len()`.
+    // is checked by `fits`); `m` counts kept entries.
     debug_assert!(row.iter().all(|&j| (j as usize) < x.len()));
     let mut m = 0;
-    for (at, &j) in row.iter().enumerate() {
+    for &j in row {
         let j = j as usize;
         // SAFETY: j < rows <= x.len() = r.len() (above)
         let (xj, rj) = unsafe { (*x.get_unchecked(j), *r.get_unchecked(j)) };
         let d = image(xi - xj);
         let reach = ri + rj;
         let r2 = d.length_squared();
-        // SAFETY: m <= at < row.len() <= scratch.len()
-        *unsafe { scratch.get_unchecked_mut(m) } = Touching {
-            j: j as u32,
-            at: at as u32,
-        };
+        // SAFETY: m is at most the entries seen before this one, so
+        // m < row.len() <= scratch.len()
+        *unsafe { scratch.get_unchecked_mut(m) } = Touching { j: j as u32 };
         // kept when it touches, overwritten by the next entry otherwise
         m += (r2 < reach * reach && r2 > 0.0) as usize;
     }
@@ -87,7 +83,7 @@ fn row_forces<C: ?Sized + ContactLaw>(
         let f = contact.normal_force(reach - dist, reach, (vi - vj).dot(normal), 1.0);
         let fv = normal * f;
         fi += fv;
-        each(t.at as usize, j, fv);
+        each(j, fv);
     }
     fi
 }
@@ -124,7 +120,7 @@ fn rows<C: ?Sized + ContactLaw>(
     scratch: &mut Vec<Touching>,
 ) {
     for i in 0..list.rows() {
-        let fi = row_forces(contact, i, list.of(i), discs, image, scratch, |_, j, fv| {
+        let fi = row_forces(contact, i, list.of(i), discs, image, scratch, |j, fv| {
             // SAFETY: j is an entry of the list, below rows <= force.len()
             *unsafe { force.get_unchecked_mut(j) } -= fv
         });
@@ -144,12 +140,13 @@ pub(super) struct SplitScratch {
 
 impl SplitScratch {
     pub(super) fn heap_bytes(&self) -> usize {
+        let file = std::mem::size_of::<(u32, DVec2)>();
         self.buckets
             .iter()
-            .map(|b| b.capacity() * 24)
+            .map(|b| b.capacity() * file)
             .sum::<usize>()
-            + self.buckets.capacity() * 24
-            + self.row_sum.capacity() * 16
+            + self.buckets.capacity() * std::mem::size_of::<Vec<(u32, DVec2)>>()
+            + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
     }
 }
 
@@ -209,7 +206,7 @@ fn split<C: ?Sized + ContactLaw>(
                     discs,
                     image,
                     &mut scratch,
-                    |_, j, fv| files[j / per].push((j as u32, fv)),
+                    |j, fv| files[j / per].push((j as u32, fv)),
                 );
             }
         });
