@@ -47,8 +47,7 @@ fn find_rows(
     list: &mut Vec<u32>,
 ) {
     let (p, grid) = (world.particles(), world.grid());
-    // room for every particle of a 3 x 3 block, so that the candidates
-    // are written without a branch and kept by advancing the end
+    // room for the particles of a 3 x 3 block
     let block = 9 * grid.cell_capacity();
     let mut end = list.len();
     for i in rows {
@@ -61,13 +60,8 @@ fn find_rows(
             list.resize((end + block).max(2 * list.len()), 0);
         }
         let (xi, ri, begin) = (p.position[i], p.radius[i], end);
-        grid.for_each_near(xi, |s| {
-            let reach = ri + s.radius + skin;
-            let near = grid.image(xi - s.pos).length_squared() < reach * reach;
-            list[end] = s.id;
-            end += (near & (s.id as usize > i)) as usize;
-        });
-        // ascending j: memory order when the forces are accumulated
+        end += grid.ids_within(xi, ri, skin, i, &mut list[end..end + block]);
+        // ascending j: the order a row's forces are summed in
         list[begin..end].sort_unstable();
     }
     list.truncate(end);

@@ -66,6 +66,62 @@ pub(super) fn line_hits_scalar(line: &Line, pos: DVec2, reach2: f64) -> u32 {
     hits
 }
 
+/// Which of the four slots of `line`, of radii `radii`, lie closer to
+/// `pos` than `(radius + radii[k]) + margin`: bit `k` for slot `k`, the
+/// squared distance computed as in [`line_hits`].
+#[inline(always)]
+pub(super) fn line_within(
+    line: &Line,
+    radii: &[f64; 4],
+    pos: DVec2,
+    radius: f64,
+    margin: f64,
+) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of every x86-64 target; `Line` is 64-byte
+        // aligned, so each pair of lanes is 16-byte aligned; `radii` is
+        // read unaligned.
+        unsafe {
+            let (px, py) = (_mm_set1_pd(pos.x), _mm_set1_pd(pos.y));
+            let (r, m) = (_mm_set1_pd(radius), _mm_set1_pd(margin));
+            let half = |k: usize| {
+                let dx = _mm_sub_pd(px, _mm_load_pd(line.x.as_ptr().add(k)));
+                let dy = _mm_sub_pd(py, _mm_load_pd(line.y.as_ptr().add(k)));
+                let d2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+                let reach = _mm_add_pd(_mm_add_pd(r, _mm_loadu_pd(radii.as_ptr().add(k))), m);
+                _mm_movemask_pd(_mm_cmplt_pd(d2, _mm_mul_pd(reach, reach))) as u32
+            };
+            half(0) | half(2) << 2
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        line_within_scalar(line, radii, pos, radius, margin)
+    }
+}
+
+/// [`line_within`] one slot at a time (the portable version and the
+/// reference).
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+#[inline(always)]
+pub(super) fn line_within_scalar(
+    line: &Line,
+    radii: &[f64; 4],
+    pos: DVec2,
+    radius: f64,
+    margin: f64,
+) -> u32 {
+    let mut hits = 0;
+    for (k, r) in radii.iter().enumerate() {
+        let d = pos - DVec2::new(line.x[k], line.y[k]);
+        let reach = radius + r + margin;
+        hits |= ((d.length_squared() < reach * reach) as u32) << k;
+    }
+    hits
+}
+
 /// [`line_hits`] with 256-bit AVX operations: the same operations per lane,
 /// so the same answers bit for bit.
 ///
@@ -248,6 +304,41 @@ mod tests {
                 assert_eq!(avx, want, "{line:?} at {pos}");
             }
         }
+    }
+
+    /// The SSE2 test with a radius per slot against the scalar one, near
+    /// the threshold and on unused slots.
+    #[test]
+    fn simd_line_within_equals_the_scalar_one() {
+        let mut rng = crate::rng::stream(29, 0);
+        let mut u = || crate::rng::uniform(&mut rng);
+        let mut differ = 0;
+        for k in 0..200_000 {
+            let pos = DVec2::new(10.0 * u() - 5.0, 10.0 * u() - 5.0);
+            let (radius, margin) = (0.5 * u(), 0.3 * u());
+            let mut line = EMPTY_LINE;
+            let mut radii = [0.0; 4];
+            for lane in 0..4 {
+                if k % 5 == lane {
+                    continue; // unused: at infinity, radius 0
+                }
+                radii[lane] = 0.5 * u();
+                let reach = radius + radii[lane] + margin;
+                let angle = std::f64::consts::TAU * u();
+                let r = reach * (1.0 + (u() - 0.5) * 1e-15);
+                line.x[lane] = pos.x + r * angle.cos();
+                line.y[lane] = pos.y + r * angle.sin();
+            }
+            let want = line_within_scalar(&line, &radii, pos, radius, margin);
+            assert_eq!(
+                line_within(&line, &radii, pos, radius, margin),
+                want,
+                "{line:?} at {pos}"
+            );
+            differ += (want != 0 && want != 0b1111) as usize;
+        }
+        // the threshold cases go both ways
+        assert!(differ > 10_000, "{differ}");
     }
 
     #[test]

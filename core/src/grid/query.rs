@@ -11,7 +11,7 @@ use glam::DVec2;
 
 #[cfg(target_arch = "x86_64")]
 use super::kernels::line_hits_avx;
-use super::kernels::{block_order, line_hits};
+use super::kernels::{block_order, line_hits, line_within};
 use super::layout::{Periodic, neighbours};
 use super::storage::{CellGrid, NONE, Slot};
 
@@ -229,6 +229,57 @@ impl CellGrid {
             }
         }
     }
+
+    /// Writes to `out` the ids above `after` of the particles whose discs
+    /// come within `margin` of the disc of `radius` at `pos` (`|pos − p_j|
+    /// < (radius + r_j) + margin`, the minimum image in a periodic grid),
+    /// in no particular order, and returns how many. `out` has room for
+    /// the particles of a 3 × 3 block ([`CellGrid::cell_capacity`] × 9).
+    ///
+    /// For neighbour lists: away from the edges the slots are tested a
+    /// line of four at once, and the ids kept without a branch (a loop
+    /// over a cell's particles would end on a mispredicted branch in each
+    /// cell; a cell's particles fill its first lines).
+    #[inline]
+    pub fn ids_within(
+        &self,
+        pos: DVec2,
+        radius: f64,
+        margin: f64,
+        after: usize,
+        out: &mut [u32],
+    ) -> usize {
+        assert!(out.len() >= 9 * self.capacity, "room for a 3 x 3 block");
+        let mut n = 0;
+        match self.layout.interior_index(self.layout.raw_coords(pos)) {
+            Some(centre) => {
+                let (stride, per) = (self.layout.dims().0 as usize, self.capacity / 4);
+                for row in [centre - stride, centre, centre + stride] {
+                    for cell in row - 1..row + 2 {
+                        // the lines holding the cell's particles, and one
+                        // (empty) for an empty cell: almost always one
+                        let used = 1 + (self.count[cell] as usize).saturating_sub(1) / 4;
+                        for line in cell * per..cell * per + used {
+                            let slots = 4 * line..4 * line + 4;
+                            let radii = self.radius[slots.clone()].try_into().expect("a line");
+                            let hits = line_within(&self.lines[line], radii, pos, radius, margin);
+                            for (k, &id) in self.id[slots].iter().enumerate() {
+                                out[n] = id;
+                                n += ((hits >> k) & (id as usize > after) as u32 & 1) as usize;
+                            }
+                        }
+                    }
+                }
+            }
+            _ => self.for_each_near(pos, |s| {
+                let reach = radius + s.radius + margin;
+                let near = self.image(pos - s.pos).length_squared() < reach * reach;
+                out[n] = s.id;
+                n += (near && s.id as usize > after) as usize;
+            }),
+        }
+        n
+    }
 }
 
 #[cfg(test)]
@@ -373,6 +424,23 @@ mod tests {
                     brute,
                     "at {q}, r {r}, periodic {is_periodic}"
                 );
+                // the neighbour-list query: reach (r + r_j) + margin within
+                // one cell
+                let (r, margin, after) = (0.7 * r, 0.15 * u(), k % (n + 5));
+                let mut want: Vec<u32> = (after + 1..n)
+                    .filter(|&i| {
+                        let (p, rj) = discs[i];
+                        let reach = r + rj + margin;
+                        g.image(q - p).length_squared() < reach * reach
+                    })
+                    .map(|i| i as u32)
+                    .collect();
+                let mut out = vec![0; 9 * g.capacity];
+                let found = g.ids_within(q, r, margin, after, &mut out);
+                let mut got = out[..found].to_vec();
+                got.sort_unstable();
+                want.sort_unstable();
+                assert_eq!(got, want, "at {q}, periodic {is_periodic}, crowd {crowd}");
             }
         }
     }

@@ -3,7 +3,9 @@
 
 use discflow_core::{ContactLaw, DVec2, ParticleState, World};
 
-use super::pair_forces::{SplitScratch, Touching, add_pair_forces, add_pair_forces_split};
+use super::pair_forces::{
+    Discs, SplitScratch, Touching, add_pair_forces, add_pair_forces_split, same_radius,
+};
 use crate::neighbor_list::NeighborList;
 
 /// Working arrays kept between steps.
@@ -19,29 +21,52 @@ impl ForceScratch {
     }
 }
 
+/// What the force pass reads of the particles that no step changes.
+#[derive(Default)]
+pub(super) struct Fixed {
+    pub inv_mass: Vec<f64>,
+    /// `Some(r)` when every disc has radius `r`.
+    pub same_radius: Option<f64>,
+    pub gravity: f64,
+}
+
+impl Fixed {
+    pub(super) fn of(world: &World, gravity: f64) -> Self {
+        let p = world.particles();
+        Self {
+            inv_mass: p.mass.iter().map(|m| 1.0 / m).collect(),
+            same_radius: same_radius(&p.radius),
+            gravity,
+        }
+    }
+}
+
 /// Fills `acc` with every particle's acceleration: the pair forces from
 /// the Verlet list, then the contacts of the particles the list found near
 /// a boundary (mirror images), then `F/m − g` for the active ones.
 /// `parallel`: on all threads of the current pool (the same bits).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn accelerations<C: ?Sized + ContactLaw>(
     contact: &C,
     neighbors: &NeighborList,
     world: &World,
-    inv_mass: &[f64],
-    gravity: f64,
+    fixed: &Fixed,
     acc: &mut [DVec2],
     scratch: &mut ForceScratch,
     parallel: bool,
 ) {
     let p = world.particles();
-    let discs = (&p.position[..], &p.velocity[..], &p.radius[..]);
+    let discs = Discs {
+        x: &p.position,
+        v: &p.velocity,
+        r: &p.radius,
+        same_radius: fixed.same_radius,
+    };
     let periodic = world.grid().layout().periodicity();
     let scene = world.scene();
     // the mirror-image contacts of wall row k, added to the pair force f
     let wall = |k: usize, mut f: DVec2| {
         let (i, pieces) = neighbors.wall_row(k);
-        let (xi, vi, ri) = (discs.0[i], discs.1[i], discs.2[i]);
+        let (xi, vi, ri) = (discs.x[i], discs.v[i], discs.r[i]);
         scene.contacts_among_ids(pieces, xi, ri, |s, damping| {
             // the mirror image: overlap 2 delta, approach speed 2 v·n
             let delta = ri - s.distance;
@@ -50,7 +75,7 @@ pub(super) fn accelerations<C: ?Sized + ContactLaw>(
         });
         f
     };
-    let g = DVec2::new(0.0, gravity);
+    let (inv_mass, g) = (&fixed.inv_mass, DVec2::new(0.0, fixed.gravity));
     let weigh = |(a, (m, s)): (&mut DVec2, (&f64, &ParticleState))| {
         if *s == ParticleState::Active {
             *a = *a * *m - g;

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
 use super::drift::{DriftContext, kick, kick_and_drift};
-use super::forces::{ForceScratch, accelerations};
+use super::forces::{Fixed, ForceScratch, accelerations};
 use crate::neighbor_list::NeighborList;
 
 /// One replica's MD state, generic over the contact law so that the
@@ -19,7 +19,7 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     gravity: f64,
     recycler: Recycler,
     accel: Vec<DVec2>,
-    inv_mass: Vec<f64>,
+    fixed: Fixed,
     neighbors: NeighborList,
     step: u64,
     min_radius: f64,
@@ -39,7 +39,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             gravity: model.gravity,
             recycler,
             accel: Vec::new(),
-            inv_mass: Vec::new(),
+            fixed: Fixed::default(),
             neighbors: NeighborList::new(model.skin),
             step: 0,
             min_radius: f64::INFINITY,
@@ -69,8 +69,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             &*self.contact,
             &self.neighbors,
             world,
-            &self.inv_mass,
-            self.gravity,
+            &self.fixed,
             &mut self.accel,
             &mut self.scratch,
             split,
@@ -133,7 +132,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
     fn setup(&mut self, world: &mut World, _rng: &mut SimRng) -> Result<()> {
         let n = world.len();
         self.accel = vec![DVec2::ZERO; n];
-        self.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
+        self.fixed = Fixed::of(world, self.gravity);
         self.min_radius = world
             .particles()
             .radius
@@ -148,7 +147,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
 
     fn heap_bytes(&self) -> usize {
         self.accel.capacity() * 16
-            + self.inv_mass.capacity() * 8
+            + self.fixed.inv_mass.capacity() * 8
             + self.neighbors.heap_bytes()
             + self.scratch.heap_bytes()
             + self.recycler.heap_bytes()
@@ -263,7 +262,7 @@ pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<D
     let mut md =
         MdDynamics::<dyn ContactLaw>::new(model.contact.clone(), model, Recycler::closed());
     md.accel = vec![DVec2::ZERO; world.len()];
-    md.inv_mass = world.particles().mass.iter().map(|m| 1.0 / m).collect();
+    md.fixed = Fixed::of(world, model.gravity);
     md.neighbors.build(world, false);
     md.compute_accelerations(world);
     md.accel

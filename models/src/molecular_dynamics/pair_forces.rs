@@ -22,7 +22,52 @@ pub(super) struct Touching {
 }
 
 /// The particles' positions, velocities and radii.
-pub(super) type Discs<'a> = (&'a [DVec2], &'a [DVec2], &'a [f64]);
+#[derive(Clone, Copy)]
+pub(super) struct Discs<'a> {
+    pub x: &'a [DVec2],
+    pub v: &'a [DVec2],
+    pub r: &'a [f64],
+    /// `Some(r)` when every disc has radius `r` ([`same_radius`]).
+    pub same_radius: Option<f64>,
+}
+
+/// The radius every disc has, if they all have the same.
+pub(super) fn same_radius(r: &[f64]) -> Option<f64> {
+    let first = *r.first()?;
+    r.iter().all(|&x| x == first).then_some(first)
+}
+
+/// Where the pair loop reads a partner's radius: from the radii, or one
+/// value for all. With one value the sum of two radii is the same for
+/// every pair, and so is whatever the contact law computes from that sum
+/// alone (the spring constant `k / d²` of the built-in law): the compiler
+/// takes it out of the loop. The same operations on the same values, so
+/// the same bits.
+trait Radius: Copy {
+    /// The radius of particle `j`.
+    ///
+    /// # Safety
+    /// `j` is below the length of the radii.
+    unsafe fn of(self, j: usize) -> f64;
+}
+
+impl Radius for &[f64] {
+    #[inline(always)]
+    unsafe fn of(self, j: usize) -> f64 {
+        // SAFETY: the caller's
+        unsafe { *self.get_unchecked(j) }
+    }
+}
+
+#[derive(Clone, Copy)]
+struct Same(f64);
+
+impl Radius for Same {
+    #[inline(always)]
+    unsafe fn of(self, _: usize) -> f64 {
+        self.0
+    }
+}
 
 /// The forces of row `i`: calls `each(j, F)` for every touching pair in
 /// row order and returns their sum, the force on `i`.
@@ -32,16 +77,19 @@ pub(super) type Discs<'a> = (&'a [DVec2], &'a [DVec2], &'a [f64]);
 /// list's pairs are inside its skin but apart, and a branch on them
 /// mispredicts), then the forces of the packed ones are computed.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn row_forces<C: ?Sized + ContactLaw>(
     contact: &C,
     i: usize,
     row: &[u32],
-    (x, v, r): Discs,
+    (x, v): (&[DVec2], &[DVec2]),
+    r: impl Radius,
     image: &impl Fn(DVec2) -> DVec2,
     scratch: &mut Vec<Touching>,
     mut each: impl FnMut(usize, DVec2),
 ) -> DVec2 {
-    let (xi, vi, ri) = (x[i], v[i], r[i]);
+    // SAFETY (radius): i < rows <= r.len() (`check`)
+    let (xi, vi, ri) = (x[i], v[i], unsafe { r.of(i) });
     if scratch.len() < row.len() {
         scratch.resize(row.len(), Touching::default());
     }
@@ -55,7 +103,7 @@ fn row_forces<C: ?Sized + ContactLaw>(
     for &j in row {
         let j = j as usize;
         // SAFETY: j < rows <= x.len() = r.len() (above)
-        let (xj, rj) = unsafe { (*x.get_unchecked(j), *r.get_unchecked(j)) };
+        let (xj, rj) = unsafe { (*x.get_unchecked(j), r.of(j)) };
         let d = image(xi - xj);
         let reach = ri + rj;
         let r2 = d.length_squared();
@@ -69,13 +117,7 @@ fn row_forces<C: ?Sized + ContactLaw>(
     for t in &scratch[..m] {
         let j = t.j as usize;
         // SAFETY: j < rows <= x.len() = v.len() = r.len() (above)
-        let (xj, vj, rj) = unsafe {
-            (
-                *x.get_unchecked(j),
-                *v.get_unchecked(j),
-                *r.get_unchecked(j),
-            )
-        };
+        let (xj, vj, rj) = unsafe { (*x.get_unchecked(j), *v.get_unchecked(j), r.of(j)) };
         let d = image(xi - xj);
         let reach = ri + rj;
         let dist = d.length_squared().sqrt();
@@ -88,9 +130,34 @@ fn row_forces<C: ?Sized + ContactLaw>(
     fi
 }
 
-fn check(list: &NeighborList, discs: Discs, force: &[DVec2]) {
-    let n = discs.0.len();
-    assert!(discs.1.len() == n && discs.2.len() == n && force.len() == n && list.rows() <= n);
+fn check(list: &NeighborList, d: Discs, force: &[DVec2]) {
+    let n = d.x.len();
+    assert!(d.v.len() == n && d.r.len() == n && force.len() == n && list.rows() <= n);
+}
+
+/// Calls `$go` with `image` and `radius` bound to the loop's minimum image
+/// and radius reader, each case its own compiled loop.
+macro_rules! specialised {
+    ($periodic:expr, $discs:expr, |$image:ident, $radius:ident| $go:expr) => {
+        match ($periodic, $discs.same_radius) {
+            (Some(p), None) => {
+                let ($image, $radius) = (&|d| p.image(d), $discs.r);
+                $go
+            }
+            (Some(p), Some(r)) => {
+                let ($image, $radius) = (&|d| p.image(d), Same(r));
+                $go
+            }
+            (None, None) => {
+                let ($image, $radius) = (&|d| d, $discs.r);
+                $go
+            }
+            (None, Some(r)) => {
+                let ($image, $radius) = (&|d| d, Same(r));
+                $go
+            }
+        }
+    };
 }
 
 /// Adds the contact force of every touching pair of `list` to `force`
@@ -104,26 +171,36 @@ pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
     scratch: &mut Vec<Touching>,
 ) {
     check(list, discs, force);
-    match periodic {
-        Some(p) => rows(contact, list, discs, &|d| p.image(d), force, scratch),
-        None => rows(contact, list, discs, &|d| d, force, scratch),
-    }
+    let xv = (discs.x, discs.v);
+    specialised!(periodic, discs, |image, radius| {
+        rows(contact, list, xv, radius, image, force, scratch)
+    })
 }
 
 #[inline(always)]
 fn rows<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
-    discs: Discs,
+    xv: (&[DVec2], &[DVec2]),
+    radius: impl Radius,
     image: &impl Fn(DVec2) -> DVec2,
     force: &mut [DVec2],
     scratch: &mut Vec<Touching>,
 ) {
     for i in 0..list.rows() {
-        let fi = row_forces(contact, i, list.of(i), discs, image, scratch, |j, fv| {
-            // SAFETY: j is an entry of the list, below rows <= force.len()
-            *unsafe { force.get_unchecked_mut(j) } -= fv
-        });
+        let fi = row_forces(
+            contact,
+            i,
+            list.of(i),
+            xv,
+            radius,
+            image,
+            scratch,
+            |j, fv| {
+                // SAFETY: j is an entry of the list, below rows <= force.len()
+                *unsafe { force.get_unchecked_mut(j) } -= fv
+            },
+        );
         force[i] += fi;
     }
 }
@@ -171,20 +248,22 @@ pub(super) fn add_pair_forces_split<C: ?Sized + ContactLaw>(
     finish: impl Fn(usize, &mut [DVec2]) + Sync,
 ) {
     check(list, discs, force);
-    match periodic {
-        Some(p) => split(contact, list, discs, &|d| p.image(d), force, s, finish),
-        None => split(contact, list, discs, &|d| d, force, s, finish),
-    }
+    let xv = (discs.x, discs.v);
+    specialised!(periodic, discs, |image, radius| {
+        split(contact, list, xv, radius, image, force, s, &finish)
+    })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn split<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
-    discs: Discs,
+    xv: (&[DVec2], &[DVec2]),
+    radius: impl Radius + Sync,
     image: &(impl Fn(DVec2) -> DVec2 + Sync),
     force: &mut [DVec2],
     s: &mut SplitScratch,
-    finish: impl Fn(usize, &mut [DVec2]) + Sync,
+    finish: &(impl Fn(usize, &mut [DVec2]) + Sync),
 ) {
     let n = list.rows();
     let per = per_task(n.max(1));
@@ -203,7 +282,8 @@ fn split<C: ?Sized + ContactLaw>(
                     contact,
                     i,
                     list.of(i),
-                    discs,
+                    xv,
+                    radius,
                     image,
                     &mut scratch,
                     |j, fv| files[j / per].push((j as u32, fv)),
