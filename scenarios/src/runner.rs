@@ -188,6 +188,14 @@ pub fn interrupt_all() -> bool {
     any
 }
 
+/// Lets runs started from now on go again after [`interrupt_all`] (which
+/// also stops runs that start after it): for a host that goes on after an
+/// interrupt, as a Python session does once it has raised
+/// `KeyboardInterrupt`.
+pub fn clear_interrupt() {
+    INTERRUPTED.store(false, Ordering::SeqCst);
+}
+
 fn register_stop_flag() -> Arc<AtomicBool> {
     let flag = Arc::new(AtomicBool::new(INTERRUPTED.load(Ordering::SeqCst)));
     let mut runs = RUNNING.lock().unwrap_or_else(|p| p.into_inner());

@@ -1,0 +1,249 @@
+"""discflow from Python: discs flowing through hoppers.
+
+The same engine as the ``discflow`` command line (the loader, the runner,
+the figures), so the same inputs give the same bytes. A scenario file
+describes a system or a whole study (a sweep over parameters); running it
+writes a result folder, which :class:`Results` reads back as tables::
+
+    import discflow
+
+    scenario = discflow.example("quickstart")
+    results = scenario.run(out="results/quickstart", replicas=4)
+    print(results.summary["points"][0]["flow_rate"])
+    results.points          # one row per sweep point (a DataFrame with pandas)
+
+Errors in a scenario raise :class:`ScenarioError` with the message the
+command line prints (``file:line:col: path: what was expected``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Optional, Union
+
+from . import _discflow
+from ._discflow import RunFailure, ScenarioError
+
+__all__ = [
+    "Results",
+    "RunFailure",
+    "Scenario",
+    "ScenarioError",
+    "example",
+    "examples",
+    "example_text",
+]
+
+__version__ = _discflow.__version__
+
+PathLike = Union[str, "os.PathLike[str]"]
+Overrides = Optional[Union[Mapping[str, Any], Iterable[str]]]
+
+
+def _toml_value(value: Any) -> str:
+    """A Python value written as a TOML value (for an override)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        items = ", ".join(f"{json.dumps(str(k))} = {_toml_value(v)}" for k, v in value.items())
+        return "{" + items + "}"
+    raise ScenarioError(
+        f"set: cannot write {value!r} (a {type(value).__name__}) as a TOML value; "
+        "expected a number, bool, string, list or dict"
+    )
+
+
+def _overrides(set: Overrides) -> list[str]:
+    """``{"run.measure": 500}`` or ``["run.measure=500"]`` as ``PATH=VALUE`` strings."""
+    if set is None:
+        return []
+    if isinstance(set, str):
+        raise ScenarioError(
+            f"set: expected a dict of PATH: VALUE or a list of 'PATH=VALUE' strings, not the string {set!r}"
+        )
+    if isinstance(set, Mapping):
+        return [f"{path}={_toml_value(value)}" for path, value in set.items()]
+    return [str(s) for s in set]
+
+
+class Scenario:
+    """A scenario: one system, or a study with its sweep.
+
+    Make one with :meth:`from_file`, :meth:`from_toml` or :func:`example`;
+    ``set`` overrides fields as ``--set`` does, by dotted path
+    (``{"model.proposal.alpha": 0.439, "boundaries.1.height": 12.5}``).
+    The scenario is checked when made: a mistake raises
+    :class:`ScenarioError` naming the file, line, column and field.
+
+    >>> s = discflow.Scenario.from_toml(discflow.example_text("quickstart"), set={"run.measure": 50})
+    >>> s.name
+    'quickstart'
+    """
+
+    def __init__(self, inner: "_discflow.Scenario") -> None:
+        self._inner = inner
+
+    @classmethod
+    def from_file(cls, path: PathLike, set: Overrides = None) -> "Scenario":
+        """The scenario in the TOML file ``path`` (relative paths in it are
+        taken from its folder)."""
+        return cls(_discflow.Scenario.from_file(os.fspath(path), _overrides(set)))
+
+    @classmethod
+    def from_toml(cls, text: str, set: Overrides = None, label: str = "<string>") -> "Scenario":
+        """The scenario in the TOML text ``text``; ``label`` names it in messages."""
+        return cls(_discflow.Scenario.from_toml(text, _overrides(set), label))
+
+    @property
+    def name(self) -> str:
+        """The scenario's ``name``: the default output folder is ``results/NAME``."""
+        return self._inner.name
+
+    @property
+    def overrides(self) -> list[str]:
+        """The overrides it was made with, as ``PATH=VALUE`` strings."""
+        return list(self._inner.overrides)
+
+    def run(
+        self,
+        out: Optional[PathLike] = None,
+        replicas: Optional[int] = None,
+        threads: Optional[int] = None,
+        progress: bool = True,
+        fresh: bool = False,
+    ) -> "Results":
+        """Runs every replica of every point and returns the :class:`Results`.
+
+        Writes into ``out`` (default ``results/NAME``) exactly what
+        ``discflow run`` writes, and resumes what a previous run left there.
+        ``replicas`` overrides ``run.replicas``; ``threads`` defaults to all
+        cores (results never depend on it); ``progress`` shows the command
+        line's progress bar on stderr; ``fresh`` discards what the folder
+        holds. The GIL is released while it runs. Ctrl-C stops it once the
+        unfinished replicas have saved checkpoints, then raises
+        ``KeyboardInterrupt``: running it again resumes.
+        """
+        folder = self._inner.run(
+            None if out is None else os.fspath(out), replicas, threads, progress, fresh
+        )
+        return Results(folder)
+
+    def __repr__(self) -> str:
+        return repr(self._inner)
+
+
+def example(name: str, set: Overrides = None) -> Scenario:
+    """An embedded scenario by name (:func:`examples` lists them), for
+    example ``example("quickstart")`` or ``example("paper-fig3-alpha0333")``."""
+    return Scenario(_discflow.Scenario.example(name, _overrides(set)))
+
+
+def examples() -> list[str]:
+    """The names of the embedded scenarios."""
+    return list(_discflow.examples())
+
+
+def example_text(name: str) -> str:
+    """The TOML text of an embedded scenario (to edit and pass to
+    :meth:`Scenario.from_toml`)."""
+    return _discflow.example_text(name)
+
+
+def _table(rows: list[dict]) -> Any:
+    """A pandas DataFrame of ``rows`` when pandas is installed, else the list."""
+    try:
+        import pandas
+    except ImportError:
+        return rows
+    return pandas.DataFrame(rows)
+
+
+def _number(text: str) -> Any:
+    """A CSV cell as an int or float where it is one, else the string."""
+    if text == "":
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+class Results:
+    """A result folder, as ``discflow run`` writes it.
+
+    - ``summary``: the dict of ``summary.json`` (points, references,
+      companions, with means and standard errors);
+    - ``points``: ``summary.csv``, one row per point;
+    - ``replicas``: one row per replica file (``replicas/*.json``), the
+      per-replica numbers flattened;
+    - ``figures``: the figure files drawn for the study.
+
+    ``points`` and ``replicas`` are pandas DataFrames when pandas is
+    installed, lists of dicts otherwise.
+    """
+
+    def __init__(self, out: PathLike) -> None:
+        self.out = Path(out)
+        summary = self.out / "summary.json"
+        if not summary.is_file():
+            raise RunFailure(f"{summary}: no summary (a shard, or a run that did not finish)")
+
+    @property
+    def summary(self) -> dict:
+        """The dict of ``summary.json``."""
+        with open(self.out / "summary.json", encoding="utf-8") as f:
+            return json.load(f)
+
+    @property
+    def points(self) -> Any:
+        """``summary.csv``: one row per point, numbers as numbers."""
+        with open(self.out / "summary.csv", newline="", encoding="utf-8") as f:
+            rows = [{k: _number(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return _table(rows)
+
+    @property
+    def replicas(self) -> Any:
+        """One row per replica file, its numbers flattened (``a.b`` keys)."""
+        rows = []
+        for path in sorted((self.out / "replicas").glob("*.json")):
+            with open(path, encoding="utf-8") as f:
+                data = json.load(f)
+            row = {"file": path.name}
+            _flatten("", data, row)
+            rows.append(row)
+        return _table(rows)
+
+    @property
+    def figures(self) -> list[Path]:
+        """The figure files in the folder (PNG and SVG), sorted."""
+        return sorted(p for p in self.out.rglob("*") if p.suffix in (".png", ".svg"))
+
+    def __repr__(self) -> str:
+        return f"Results({str(self.out)!r})"
+
+
+def _flatten(prefix: str, value: Any, into: dict) -> None:
+    """Nested dicts as ``a.b`` keys; lists kept whole."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _flatten(f"{prefix}{k}.", v, into)
+    else:
+        into[prefix[:-1]] = value

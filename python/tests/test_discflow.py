@@ -1,0 +1,188 @@
+"""The Python package against the command line: the same messages, the
+same bytes, result tables, overrides, Ctrl-C and resume.
+
+The command-line binary is found through ``DISCFLOW_BIN`` or at
+``target/release/discflow`` (``cargo build --release``); without it the
+tests that compare with it are skipped, unless ``DISCFLOW_REQUIRE_CLI=1``
+(CI), where they fail.
+"""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+import discflow
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# A small study: the quick-start hopper with 256 discs and short windows,
+# swept over two obstacle heights.
+SMALL = discflow.example_text("quickstart").replace("count = 2048", "count = 256").replace(
+    "height = 83.0", "height = 30.0"
+)
+SWEEP = SMALL + '\n[sweep]\n"boundaries.1.height" = [12.0, 14.0]\n'
+SHORT = {"run.warmup": 20, "run.measure": 60, "run.replicas": 2}
+
+
+def cli() -> str:
+    path = os.environ.get("DISCFLOW_BIN") or str(ROOT / "target" / "release" / "discflow")
+    if not os.access(path, os.X_OK):
+        if os.environ.get("DISCFLOW_REQUIRE_CLI") == "1":
+            pytest.fail(f"no discflow binary at {path} (DISCFLOW_REQUIRE_CLI=1)")
+        pytest.skip(f"no discflow binary at {path}: cargo build --release")
+    return path
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([cli(), *args], capture_output=True, text=True)
+
+
+def same_tree(a: Path, b: Path) -> None:
+    """Every file under a and b, byte for byte."""
+    files_a = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
+    files_b = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
+    assert files_a == files_b
+    differ = [str(f) for f in files_a if not filecmp.cmp(a / f, b / f, shallow=False)]
+    assert differ == []
+
+
+def test_a_bad_field_raises_the_located_message_of_the_command_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SMALL.replace("seed = 1", "seed = -3"))
+    line = SMALL.splitlines().index("seed = 1") + 1
+    with pytest.raises(discflow.ScenarioError) as err:
+        discflow.Scenario.from_file(bad)
+    message = str(err.value)
+    assert message == f"{bad}:{line}:1: seed: invalid value: integer `-3`, expected a whole number >= 0"
+    assert isinstance(err.value, ValueError)
+    cli_run = run_cli("check", str(bad))
+    assert cli_run.returncode != 0
+    assert message in cli_run.stderr
+
+
+def test_toml_text_errors_name_the_label_line_and_field():
+    with pytest.raises(discflow.ScenarioError) as err:
+        discflow.Scenario.from_toml('name = "x"\nseed = "a"\n', label="notebook cell 3")
+    assert str(err.value) == 'notebook cell 3:2:1: seed: invalid type: string "a", expected a whole number >= 0'
+
+
+def test_overrides_from_a_dict_and_their_mistakes():
+    s = discflow.Scenario.from_toml(
+        SMALL, set={"model.proposal.alpha": 0.439, "boundaries.1.height": 13, "run.replicas": 3}
+    )
+    assert s.overrides == [
+        "model.proposal.alpha=0.439",
+        "boundaries.1.height=13",
+        "run.replicas=3",
+    ]
+    with pytest.raises(discflow.ScenarioError, match="run.nosuch"):
+        discflow.Scenario.from_toml(SMALL, set={"run.nosuch": 1})
+    with pytest.raises(discflow.ScenarioError, match="expected a dict of PATH: VALUE"):
+        discflow.Scenario.from_toml(SMALL, set="run.measure=5")
+    with pytest.raises(discflow.ScenarioError, match="cannot write"):
+        discflow.Scenario.from_toml(SMALL, set={"run.measure": object()})
+
+
+def test_examples_are_listed_and_an_unknown_one_names_the_known():
+    assert "quickstart" in discflow.examples()
+    assert discflow.example("quickstart").name == "quickstart"
+    with pytest.raises(discflow.ScenarioError, match="no embedded scenario `nope`; known: quickstart"):
+        discflow.example("nope")
+
+
+def test_a_sweep_run_from_python_writes_the_bytes_of_discflow_run(tmp_path):
+    source = tmp_path / "sweep.toml"
+    source.write_text(SWEEP)
+    sets = [f"{k}={v}" for k, v in SHORT.items()]
+    results = discflow.Scenario.from_file(source, set=SHORT).run(
+        out=tmp_path / "py", progress=False
+    )
+    args = [a for s in sets for a in ("--set", s)]
+    done = run_cli("run", str(source), *args, "--out", str(tmp_path / "cli"), "-q")
+    assert done.returncode == 0, done.stderr
+    same_tree(tmp_path / "py", tmp_path / "cli")
+    # and the same whatever the thread count
+    discflow.Scenario.from_file(source, set=SHORT).run(
+        out=tmp_path / "one", threads=1, progress=False
+    )
+    same_tree(tmp_path / "one", tmp_path / "cli")
+    assert results.figures, "a sweep draws its figures"
+
+
+def test_notebook_style_sweep_and_its_tables(tmp_path):
+    scenario = discflow.Scenario.from_toml(SWEEP, set=SHORT)
+    results = scenario.run(out=tmp_path / "nb", progress=False)
+    summary = results.summary
+    assert [p["params"]["boundaries.1.height"] for p in summary["points"]] == [12.0, 14.0]
+    points = results.points
+    replicas = results.replicas
+    pandas = pytest.importorskip("pandas")
+    assert isinstance(points, pandas.DataFrame)
+    assert list(points["boundaries.1.height"]) == [12.0, 14.0]
+    for row, point in zip(points.itertuples(), summary["points"]):
+        assert row.flow_rate == point["flow_rate"]["mean"]
+    assert len(replicas) == 4
+    # N is conserved: every replica ran its whole window
+    assert set(replicas["steps"]) == {60}
+    per_point = replicas.groupby("run")["flow_rate"].mean()
+    assert list(per_point) == pytest.approx(list(points["flow_rate"]), rel=1e-12)
+
+
+def test_without_pandas_the_tables_are_lists_of_dicts(tmp_path, monkeypatch):
+    results = discflow.Scenario.from_toml(SMALL, set=SHORT).run(out=tmp_path / "l", progress=False)
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now fails
+    points, replicas = results.points, results.replicas
+    assert isinstance(points, list) and isinstance(replicas, list)
+    assert points[0]["flow_rate"] == results.summary["points"][0]["flow_rate"]["mean"]
+    assert [r["replica"] for r in replicas] == [0, 1]
+
+
+def test_run_options_are_checked():
+    s = discflow.Scenario.from_toml(SMALL, set=SHORT)
+    with pytest.raises(discflow.ScenarioError, match="threads: expected at least 1"):
+        s.run(out="unused", threads=0)
+
+
+def test_ctrl_c_raises_keyboard_interrupt_after_the_checkpoints_and_a_rerun_resumes(tmp_path):
+    long = {"run.warmup": 20, "run.measure": 150_000, "run.replicas": 2}
+    out = tmp_path / "out"
+    source = tmp_path / "small.toml"
+    source.write_text(SMALL)
+    script = textwrap.dedent(
+        f"""
+        import sys, discflow
+        s = discflow.Scenario.from_file({str(source)!r}, set={long!r})
+        print("running", flush=True)
+        try:
+            s.run(out={str(out)!r}, threads=2, progress=False)
+        except KeyboardInterrupt:
+            print("interrupted", flush=True)
+            sys.exit(3)
+        """
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert child.stdout is not None
+    assert child.stdout.readline().strip() == "running"
+    time.sleep(1.0)
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=120)
+    assert child.returncode == 3, stderr
+    assert stdout.strip() == "interrupted"
+    assert len(list((out / "checkpoints").glob("*"))) == 2, stderr
+    # the same call resumes, and ends with the bytes of a run never stopped
+    discflow.Scenario.from_file(source, set=long).run(out=out, progress=False)
+    args = [a for k, v in long.items() for a in ("--set", f"{k}={v}")]
+    done = run_cli("run", str(source), *args, "--out", str(tmp_path / "cli"), "-q")
+    assert done.returncode == 0, done.stderr
+    same_tree(out, tmp_path / "cli")
