@@ -33,6 +33,7 @@ __all__ = [
     "RunFailure",
     "Scenario",
     "ScenarioError",
+    "Simulation",
     "example",
     "examples",
     "example_text",
@@ -143,6 +144,84 @@ class Scenario:
             None if out is None else os.fspath(out), replicas, threads, progress, fresh
         )
         return Results(folder)
+
+    def __repr__(self) -> str:
+        return repr(self._inner)
+
+
+class Simulation:
+    """One replica of one point of a scenario, stepped from Python.
+
+    It starts where that replica of :meth:`Scenario.run` starts (the same
+    seed, placement and dynamics) and runs its model step by step, without
+    the run's windows and observers: for looking at a system in a notebook.
+
+    >>> sim = discflow.Simulation(discflow.example("quickstart"))
+    >>> sim.advance(1000)               # Monte Carlo cycles (MD: time steps)
+    >>> sim.positions.shape             # (2048, 2), float64
+    >>> sim.egress_count, sim.time
+    >>> sim.snapshot("quickstart.png")  # and quickstart.svg
+
+    ``advance`` releases the GIL; Ctrl-C stops it between two steps with
+    ``KeyboardInterrupt``, the steps done so far kept.
+    """
+
+    def __init__(self, scenario: Scenario, point: int = 0, replica: int = 0) -> None:
+        if not isinstance(scenario, Scenario):
+            raise ScenarioError(
+                f"scenario: expected a discflow.Scenario, not {type(scenario).__name__}"
+            )
+        self._inner = _discflow.Simulation(scenario._inner, point, replica)
+
+    def advance(self, n: int) -> None:
+        """Advances ``n`` steps (Monte Carlo cycles or MD time steps)."""
+        self._inner.advance(n)
+
+    @property
+    def steps(self) -> int:
+        """Steps advanced so far."""
+        return self._inner.steps
+
+    @property
+    def time(self) -> float:
+        """Model time so far: steps for Monte Carlo, steps × dt for MD."""
+        return self._inner.time
+
+    @property
+    def egress_count(self) -> int:
+        """Particles that crossed the exit so far."""
+        return self._inner.egress_count
+
+    @property
+    def positions(self) -> Any:
+        """Centres, an N × 2 float64 numpy array (a copy)."""
+        return self._inner.positions
+
+    @property
+    def velocities(self) -> Any:
+        """Velocities, N × 2 (zero in the Monte Carlo model)."""
+        return self._inner.velocities
+
+    @property
+    def diameters(self) -> Any:
+        """Diameters, N."""
+        return self._inner.diameters
+
+    @property
+    def active(self) -> Any:
+        """A boolean array: which particles are in the system (the others
+        wait outside for room to come back)."""
+        return self._inner.active
+
+    @property
+    def counters(self) -> dict:
+        """The Tetris counters (SPEC §2): ``{"n_no_hit": array, "n_hit": array}``."""
+        return self._inner.counters
+
+    def snapshot(self, path: PathLike) -> list[Path]:
+        """Draws the container and the discs into ``path`` (PNG) and the same
+        name with ``.svg``; returns the files."""
+        return [Path(p) for p in self._inner.snapshot(os.fspath(path))]
 
     def __repr__(self) -> str:
         return repr(self._inner)

@@ -4,9 +4,17 @@
 //! with keyword arguments, result tables and docstrings.
 
 use std::path::PathBuf;
+use std::sync::Mutex;
 use std::time::Duration;
 
-use discflow_scenarios::{Override, ProgressMode, RunError, RunOptions, Study, embedded, runner};
+use discflow_core::engine::Engine;
+use discflow_core::{Event, ParticleState};
+use discflow_scenarios::study::Task;
+use discflow_scenarios::{
+    LoadedScenario, Override, ProgressMode, RunError, RunKind, RunOptions, Study, embedded,
+    replica, runner,
+};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -214,6 +222,239 @@ fn run_watching_signals<T: Send + 'static>(
     }
 }
 
+/// One replica of one point of a scenario, stepped from Python: the
+/// engine a run uses for that replica (the same seed, so the same states
+/// as in `run`'s replica before its windows begin), without the windows
+/// and observers of a run.
+#[pyclass(module = "discflow._discflow")]
+struct Simulation {
+    /// Behind a lock: Python objects may be shared between threads.
+    state: Mutex<Stepped>,
+    loaded: LoadedScenario,
+}
+
+/// The engine and what was counted while stepping it.
+struct Stepped {
+    engine: Engine,
+    steps: u64,
+    egress: u64,
+}
+
+impl Simulation {
+    /// The state, locked; an error while another thread advances it
+    /// (waiting would deadlock: that thread waits for the GIL this one
+    /// holds). A panic while it was held leaves it usable: every step
+    /// leaves the engine consistent.
+    fn lock(&self) -> PyResult<std::sync::MutexGuard<'_, Stepped>> {
+        match self.state.try_lock() {
+            Ok(guard) => Ok(guard),
+            Err(std::sync::TryLockError::Poisoned(p)) => Ok(p.into_inner()),
+            Err(std::sync::TryLockError::WouldBlock) => Err(RunFailure::new_err(
+                "the simulation is advancing in another thread",
+            )),
+        }
+    }
+}
+
+/// Steps between two checks for Ctrl-C while advancing.
+const SIGNAL_EVERY: u64 = 1024;
+
+#[pymethods]
+impl Simulation {
+    #[new]
+    #[pyo3(signature = (scenario, point = 0, replica = 0))]
+    fn new(scenario: &Scenario, point: usize, replica: u32) -> PyResult<Self> {
+        let mut study = load(&scenario.source, &overrides(&scenario.set)?)?;
+        let points = study.points.len().max(1);
+        let run = study
+            .runs
+            .iter()
+            .position(|r| r.kind == RunKind::Point(point))
+            .ok_or_else(|| {
+                scenario_error(format!(
+                    "point: expected 0 ..= {} (the study has {points} point{})",
+                    points - 1,
+                    if points == 1 { "" } else { "s" }
+                ))
+            })?;
+        let replicas = study.runs[run].replicas;
+        if replica >= replicas {
+            return Err(scenario_error(format!(
+                "replica: expected 0 ..= {} (run.replicas = {replicas})",
+                replicas.saturating_sub(1)
+            )));
+        }
+        let seed = study.seed(Task { run, replica });
+        let loaded = study.runs.swap_remove(run).loaded;
+        let engine = replica::engine(&loaded, seed)
+            .map_err(|e| scenario_error(format!("{}: {e}", loaded.source.file)))?;
+        Ok(Self {
+            state: Mutex::new(Stepped {
+                engine,
+                steps: 0,
+                egress: 0,
+            }),
+            loaded,
+        })
+    }
+
+    /// Advances `n` steps (Monte Carlo cycles or MD time steps), without
+    /// the GIL. Ctrl-C stops it between two steps and raises
+    /// `KeyboardInterrupt`; the steps done so far count.
+    fn advance(&self, py: Python<'_>, n: u64) -> PyResult<()> {
+        let mut left = n;
+        while left > 0 {
+            let chunk = left.min(SIGNAL_EVERY);
+            let mut state = self.lock()?;
+            let engine = &mut state.engine;
+            let (done, egress, outcome) = py.detach(|| {
+                let (mut done, mut egress) = (0, 0);
+                for _ in 0..chunk {
+                    match engine.step_once() {
+                        Ok(events) => {
+                            done += 1;
+                            egress += events
+                                .iter()
+                                .filter(|e| matches!(e, Event::Egress { .. }))
+                                .count() as u64;
+                        }
+                        Err(e) => return (done, egress, Err(e)),
+                    }
+                }
+                (done, egress, Ok(()))
+            });
+            state.steps += done;
+            state.egress += egress;
+            let step = state.steps + 1;
+            drop(state);
+            outcome.map_err(|e| RunFailure::new_err(format!("step {step}: {e}")))?;
+            left -= chunk;
+            py.check_signals()?;
+        }
+        Ok(())
+    }
+
+    /// Steps advanced so far.
+    #[getter]
+    fn steps(&self) -> PyResult<u64> {
+        Ok(self.lock()?.steps)
+    }
+
+    /// Model time advanced so far (steps × the time of one step: 1 for a
+    /// Monte Carlo cycle, `dt` for MD).
+    #[getter]
+    fn time(&self) -> PyResult<f64> {
+        Ok(self.lock()?.steps as f64 * self.loaded.plan.step_time)
+    }
+
+    /// Particles that crossed the exit so far.
+    #[getter]
+    fn egress_count(&self) -> PyResult<u64> {
+        Ok(self.lock()?.egress)
+    }
+
+    /// Centres, an N × 2 array (a particle waiting outside keeps where it
+    /// left; see `active`).
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        xy(py, &self.lock()?.engine.world.particles().position)
+    }
+
+    /// Velocities, an N × 2 array (zero in the Monte Carlo model).
+    #[getter]
+    fn velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        xy(py, &self.lock()?.engine.world.particles().velocity)
+    }
+
+    /// Diameters, N.
+    #[getter]
+    fn diameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_slice(
+            py,
+            &self.lock()?.engine.world.particles().diameter,
+        ))
+    }
+
+    /// Which particles are in the system (the others wait outside for room).
+    #[getter]
+    fn active<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
+        let state = self.lock()?;
+        let p = state.engine.world.particles();
+        let active: Vec<bool> = p
+            .state
+            .iter()
+            .map(|s| *s == ParticleState::Active)
+            .collect();
+        Ok(PyArray1::from_vec(py, active))
+    }
+
+    /// The Tetris counters (SPEC §2) of every particle, as a dict of two
+    /// arrays: `n_no_hit` (consecutive accepted moves, >= 0) and `n_hit`
+    /// (minus the consecutive rejected ones, <= 0).
+    #[getter]
+    fn counters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let state = self.lock()?;
+        let p = state.engine.world.particles();
+        let no_hit: Vec<i64> = (0..p.len()).map(|i| p.n_no_hit(i)).collect();
+        let hit: Vec<i64> = (0..p.len()).map(|i| p.n_hit(i)).collect();
+        let d = pyo3::types::PyDict::new(py);
+        d.set_item("n_no_hit", PyArray1::from_vec(py, no_hit))?;
+        d.set_item("n_hit", PyArray1::from_vec(py, hit))?;
+        Ok(d)
+    }
+
+    /// Draws the container and the discs (coloured by their counters, or
+    /// by speed in MD) into `path` (`.png`) and the same name in `.svg`;
+    /// returns the files written.
+    fn snapshot(&self, path: PathBuf) -> PyResult<Vec<PathBuf>> {
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .ok_or_else(|| scenario_error(format!("{}: expected a file name", path.display())))?
+            .to_string();
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| RunFailure::new_err(format!("{}: {e}", dir.display())))?;
+        let info = self.loaded.model_info();
+        let (title, colouring) = if info.inertial {
+            let t = format!("{} at t = {}", self.loaded.scenario.name, self.time()?);
+            (t, discflow_figures::Colouring::Speed)
+        } else {
+            let t = format!(
+                "{} after {} {}",
+                self.loaded.scenario.name,
+                self.steps()?,
+                info.steps
+            );
+            (t, discflow_figures::Colouring::Streak)
+        };
+        discflow_figures::snapshot(&self.lock()?.engine.world, &title, colouring, &dir, &stem)
+            .map_err(|e| RunFailure::new_err(e.to_string()))
+    }
+
+    fn __repr__(&self) -> PyResult<String> {
+        let state = self.lock()?;
+        Ok(format!(
+            "Simulation({:?}, {} particles, {} steps)",
+            self.loaded.scenario.name,
+            state.engine.world.len(),
+            state.steps
+        ))
+    }
+}
+
+/// `points` as an N × 2 array.
+fn xy<'py>(
+    py: Python<'py>,
+    points: &[discflow_core::DVec2],
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = points.iter().flat_map(|p| [p.x, p.y]).collect();
+    PyArray1::from_vec(py, flat).reshape([points.len(), 2])
+}
+
 /// The names of the embedded scenarios.
 #[pyfunction]
 fn examples() -> Vec<&'static str> {
@@ -229,6 +470,7 @@ fn example_text(name: &str) -> PyResult<&'static str> {
 #[pymodule]
 fn _discflow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
+    m.add_class::<Simulation>()?;
     m.add_function(wrap_pyfunction!(examples, m)?)?;
     m.add_function(wrap_pyfunction!(example_text, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;

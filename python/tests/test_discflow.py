@@ -186,3 +186,78 @@ def test_ctrl_c_raises_keyboard_interrupt_after_the_checkpoints_and_a_rerun_resu
     done = run_cli("run", str(source), *args, "--out", str(tmp_path / "cli"), "-q")
     assert done.returncode == 0, done.stderr
     same_tree(out, tmp_path / "cli")
+
+
+def test_a_simulation_steps_one_replica_reproducibly_without_overlaps(tmp_path):
+    np = pytest.importorskip("numpy")
+    scenario = discflow.Scenario.from_toml(SMALL, set=SHORT)
+    sim = discflow.Simulation(scenario, replica=1)
+    sim.advance(300)
+    assert (sim.steps, sim.time) == (300, 300.0)
+    x = sim.positions
+    assert x.shape == (256, 2) and x.dtype == np.float64
+    # the same replica again: the same state, bit for bit; another differs
+    again = discflow.Simulation(scenario, replica=1)
+    again.advance(300)
+    assert np.array_equal(again.positions, x)
+    other = discflow.Simulation(scenario, replica=0)
+    other.advance(300)
+    assert not np.array_equal(other.positions, x)
+    # N is conserved and no two active discs overlap (hard core)
+    active = sim.active
+    assert len(active) == 256 and active.sum() >= 250
+    d = sim.diameters
+    xa, da = x[active], d[active]
+    gap = np.linalg.norm(xa[:, None, :] - xa[None, :, :], axis=2) - (da[:, None] + da[None, :]) / 2
+    np.fill_diagonal(gap, 1.0)
+    assert gap.min() >= 0.0
+    assert sim.egress_count > 0
+    c = sim.counters
+    assert (c["n_hit"] <= 0).all() and (c["n_no_hit"] >= 0).all()
+    assert ((c["n_hit"] == 0) | (c["n_no_hit"] == 0)).all()
+    files = sim.snapshot(tmp_path / "pics" / "small.png")
+    assert [f.name for f in files] == ["small.png", "small.svg"]
+    assert all(f.stat().st_size > 1000 for f in files)
+
+
+def test_an_md_simulation_moves_in_model_time():
+    np = pytest.importorskip("numpy")
+    sim = discflow.Simulation(discflow.example("bench-md-hopper-flow"))
+    sim.advance(50)
+    assert sim.time == pytest.approx(50 * 0.01, rel=1e-12)
+    assert np.abs(sim.velocities).max() > 0.0
+
+
+def test_a_simulation_checks_its_point_and_replica():
+    scenario = discflow.Scenario.from_toml(SWEEP, set=SHORT)
+    with pytest.raises(discflow.ScenarioError, match=r"point: expected 0 \.\.= 1 \(the study has 2 points\)"):
+        discflow.Simulation(scenario, point=2)
+    with pytest.raises(discflow.ScenarioError, match=r"replica: expected 0 \.\.= 1 \(run.replicas = 2\)"):
+        discflow.Simulation(scenario, point=1, replica=2)
+    with pytest.raises(discflow.ScenarioError, match="expected a discflow.Scenario, not str"):
+        discflow.Simulation("quickstart")
+
+
+def test_ctrl_c_stops_advance_between_steps():
+    script = textwrap.dedent(
+        f"""
+        import sys, discflow
+        sim = discflow.Simulation(discflow.Scenario.from_toml({SMALL!r}))
+        print("running", flush=True)
+        try:
+            sim.advance(10**12)
+        except KeyboardInterrupt:
+            print(sim.steps, flush=True)
+            sys.exit(3)
+        """
+    )
+    child = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert child.stdout is not None
+    assert child.stdout.readline().strip() == "running"
+    time.sleep(1.0)
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=30)
+    assert child.returncode == 3, stderr
+    assert 0 < int(stdout.strip()) < 10**12
