@@ -23,7 +23,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Optional, Union
+from typing import Any, Callable, Iterable, Mapping, Optional, Union
 
 from . import _discflow
 from ._discflow import RunFailure, ScenarioError
@@ -126,7 +126,7 @@ class Scenario:
         out: Optional[PathLike] = None,
         replicas: Optional[int] = None,
         threads: Optional[int] = None,
-        progress: bool = True,
+        progress: Union[bool, Callable[[int, int, int, int], Any]] = True,
         fresh: bool = False,
     ) -> "Results":
         """Runs every replica of every point and returns the :class:`Results`.
@@ -134,19 +134,66 @@ class Scenario:
         Writes into ``out`` (default ``results/NAME``) exactly what
         ``discflow run`` writes, and resumes what a previous run left there.
         ``replicas`` overrides ``run.replicas``; ``threads`` defaults to all
-        cores (results never depend on it); ``progress`` shows the command
-        line's progress bar on stderr; ``fresh`` discards what the folder
-        holds. The GIL is released while it runs. Ctrl-C stops it once the
+        cores (results never depend on it); ``fresh`` discards what the
+        folder holds.
+
+        ``progress``: ``True`` draws a tqdm bar (``tqdm.auto``: a widget in
+        a notebook, text in a terminal) when tqdm is installed, nothing
+        otherwise; ``False`` nothing; a callable is called about every 0.1 s
+        with ``(steps_done, steps_total, replicas_done, replicas_total)``.
+
+        The GIL is released while it runs. Ctrl-C stops it once the
         unfinished replicas have saved checkpoints, then raises
         ``KeyboardInterrupt``: running it again resumes.
         """
-        folder = self._inner.run(
-            None if out is None else os.fspath(out), replicas, threads, progress, fresh
-        )
+        bar = None
+        if progress is True:
+            bar = _TqdmProgress.make(self.name)
+            callback = bar
+        elif progress is False or progress is None:
+            callback = None
+        elif callable(progress):
+            callback = progress
+        else:
+            raise ScenarioError(f"progress: expected True, False or a callable, not {progress!r}")
+        try:
+            folder = self._inner.run(
+                None if out is None else os.fspath(out), replicas, threads, callback, fresh
+            )
+        finally:
+            if bar is not None:
+                bar.close()
         return Results(folder)
 
     def __repr__(self) -> str:
         return repr(self._inner)
+
+
+class _TqdmProgress:
+    """A tqdm bar over a run's steps, its postfix the replicas done."""
+
+    def __init__(self, tqdm: Any, name: str) -> None:
+        self._tqdm = tqdm
+        self._name = name
+        self._bar: Any = None
+
+    @classmethod
+    def make(cls, name: str) -> Optional["_TqdmProgress"]:
+        try:
+            from tqdm.auto import tqdm
+        except ImportError:
+            return None
+        return cls(tqdm, name)
+
+    def __call__(self, done: int, total: int, replicas_done: int, replicas: int) -> None:
+        if self._bar is None:
+            self._bar = self._tqdm(total=total, initial=done, desc=self._name, unit="step", unit_scale=True)
+        self._bar.update(done - self._bar.n)
+        self._bar.set_postfix_str(f"{replicas_done}/{replicas} replicas", refresh=False)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
 
 
 class Simulation:

@@ -1,6 +1,6 @@
 """Type stubs of the extension module (the package `discflow` wraps it)."""
 
-from typing import Optional
+from typing import Any, Callable, Optional
 
 import numpy
 
@@ -25,7 +25,7 @@ class Scenario:
         out: Optional[str] = None,
         replicas: Optional[int] = None,
         threads: Optional[int] = None,
-        progress: bool = True,
+        progress: Optional[Callable[[int, int, int, int], Any]] = None,
         fresh: bool = False,
     ) -> str: ...
 

@@ -4,15 +4,16 @@
 //! with keyword arguments, result tables and docstrings.
 
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use discflow_core::engine::Engine;
 use discflow_core::{Event, ParticleState};
 use discflow_scenarios::study::Task;
 use discflow_scenarios::{
-    LoadedScenario, Override, ProgressMode, RunError, RunKind, RunOptions, Study, embedded,
-    replica, runner,
+    LoadedScenario, Override, ProgressCounter, ProgressMode, RunError, RunKind, RunOptions, Study,
+    embedded, replica, runner,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::create_exception;
@@ -133,17 +134,19 @@ impl Scenario {
 
     /// Runs every replica of every point into `out` (default
     /// `results/NAME`), resuming what a previous run left there, and
-    /// returns the folder, or `None` for a shard. The GIL is released
-    /// while it runs; Ctrl-C stops it after the replicas save their
-    /// checkpoints, then raises `KeyboardInterrupt`.
-    #[pyo3(signature = (out = None, replicas = None, threads = None, progress = true, fresh = false))]
+    /// returns the folder. The GIL is released while it runs; Ctrl-C stops
+    /// it after the replicas save their checkpoints, then raises
+    /// `KeyboardInterrupt`. `progress`, if given, is called in this thread
+    /// about every 0.1 s and at the end with `(steps_done, steps_total,
+    /// replicas_done, replicas_total)`.
+    #[pyo3(signature = (out = None, replicas = None, threads = None, progress = None, fresh = false))]
     fn run(
         &self,
         py: Python<'_>,
         out: Option<PathBuf>,
         replicas: Option<u64>,
         threads: Option<usize>,
-        progress: bool,
+        progress: Option<Py<PyAny>>,
         fresh: bool,
     ) -> PyResult<PathBuf> {
         let mut list = overrides(&self.set)?;
@@ -160,18 +163,32 @@ impl Scenario {
         }
         let study = load(&self.source, &list)?;
         let out = out.unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+        let counter = Arc::new(ProgressCounter::default());
         let opts = RunOptions {
             threads,
-            progress: if progress {
-                ProgressMode::Auto
-            } else {
-                ProgressMode::Quiet
-            },
+            progress: ProgressMode::Quiet,
             fresh,
             figures: Some(discflow_figures::draw),
+            counter: Some(counter.clone()),
             ..RunOptions::new(out.clone())
         };
-        run_watching_signals(py, move || runner::run(&study, &opts))?;
+        let report = |py: Python<'_>| -> PyResult<()> {
+            let Some(callback) = &progress else {
+                return Ok(());
+            };
+            let c = &counter;
+            callback.call1(
+                py,
+                (
+                    c.done_steps.load(Ordering::Relaxed),
+                    c.total_steps.load(Ordering::Relaxed),
+                    c.done_replicas.load(Ordering::Relaxed),
+                    c.total_replicas.load(Ordering::Relaxed),
+                ),
+            )?;
+            Ok(())
+        };
+        run_watching_signals(py, move || runner::run(&study, &opts), report)?;
         Ok(out)
     }
 
@@ -189,23 +206,39 @@ impl Scenario {
 }
 
 /// Runs `work` on a thread of its own without the GIL, checking for
-/// Python signals (Ctrl-C) every 50 ms meanwhile: on one, the run is asked
-/// to stop as the command line's Ctrl-C does (checkpoints saved), and the
-/// signal's exception is raised once it has.
+/// Python signals (Ctrl-C) every 50 ms meanwhile and calling `report`
+/// every 0.1 s and at the end: on a signal (or an exception from
+/// `report`), the run is asked to stop as the command line's Ctrl-C does
+/// (checkpoints saved), and the exception is raised once it has.
 fn run_watching_signals<T: Send + 'static>(
     py: Python<'_>,
     work: impl FnOnce() -> Result<T, RunError> + Send + 'static,
+    report: impl Fn(Python<'_>) -> PyResult<()>,
 ) -> PyResult<T> {
     let worker = std::thread::spawn(work);
     let mut signal = None;
+    let mut ticks = 0u64;
     while !worker.is_finished() {
         py.detach(|| std::thread::sleep(Duration::from_millis(50)));
+        ticks += 1;
+        let checked = py.check_signals().and_then(|()| {
+            if ticks.is_multiple_of(2) {
+                report(py)
+            } else {
+                Ok(())
+            }
+        });
         if signal.is_none()
-            && let Err(e) = py.check_signals()
+            && let Err(e) = checked
         {
             runner::interrupt_all();
             signal = Some(e);
         }
+    }
+    if signal.is_none()
+        && let Err(e) = report(py)
+    {
+        signal = Some(e);
     }
     let outcome = py.detach(|| worker.join());
     if let Some(e) = signal {

@@ -261,3 +261,33 @@ def test_ctrl_c_stops_advance_between_steps():
     stdout, stderr = child.communicate(timeout=30)
     assert child.returncode == 3, stderr
     assert 0 < int(stdout.strip()) < 10**12
+
+
+def test_progress_goes_to_a_callable_and_ends_complete(tmp_path):
+    calls = []
+    discflow.Scenario.from_toml(SMALL, set={"run.warmup": 20, "run.measure": 40_000, "run.replicas": 2}).run(
+        out=tmp_path / "p", progress=lambda *a: calls.append(a), threads=1
+    )
+    assert len(calls) >= 2
+    total = 2 * 40_020
+    assert all(c[1] == total and c[3] == 2 for c in calls)
+    done = [c[0] for c in calls]
+    assert done == sorted(done) and done[-1] == total and calls[-1][2] == 2
+    # a callable that raises stops the run (checkpoints saved) with its error
+    def fail(*_):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        discflow.Scenario.from_toml(SMALL, set={"run.warmup": 20, "run.measure": 10**7, "run.replicas": 1}).run(
+            out=tmp_path / "f", progress=fail
+        )
+    assert len(list((tmp_path / "f" / "checkpoints").glob("*"))) == 1
+
+
+def test_progress_true_draws_a_tqdm_bar_when_tqdm_is_installed(tmp_path, capsys):
+    pytest.importorskip("tqdm")
+    discflow.Scenario.from_toml(SMALL, set=SHORT).run(out=tmp_path / "t")
+    err = capsys.readouterr().err
+    assert "quickstart" in err and "100%" in err and "2/2 replicas" in err
+    with pytest.raises(discflow.ScenarioError, match="progress: expected True, False or a callable"):
+        discflow.Scenario.from_toml(SMALL, set=SHORT).run(out=tmp_path / "t", progress="yes")

@@ -27,7 +27,7 @@ pub mod study;
 
 pub use load::{LoadedScenario, load_embedded, load_file, load_text};
 pub use results::{ReplicaResult, Summary};
-pub use runner::{ProgressMode, RunError, RunOptions, Shard};
+pub use runner::{ProgressCounter, ProgressMode, RunError, RunOptions, Shard};
 pub use schema::Scenario;
 pub use source::{Override, ScenarioError, Source};
 pub use study::{RunKind, Study};

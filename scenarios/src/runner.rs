@@ -3,7 +3,7 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, Weak};
 use std::time::Instant;
 
@@ -25,6 +25,22 @@ pub enum ProgressMode {
     Auto,
     /// Nothing.
     Quiet,
+}
+
+/// How far a run is, for a host that shows progress its own way (the
+/// Python package draws a tqdm bar from it): the runner keeps it current
+/// whatever [`RunOptions::progress`] says.
+#[derive(Debug, Default)]
+pub struct ProgressCounter {
+    /// Steps of every replica, warm-up and measurement.
+    pub total_steps: AtomicU64,
+    /// Steps done, counting those of replicas finished or checkpointed
+    /// before this run.
+    pub done_steps: AtomicU64,
+    /// Replicas in the run.
+    pub total_replicas: AtomicU32,
+    /// Replicas finished, this run or before.
+    pub done_replicas: AtomicU32,
 }
 
 /// Shard `index` of `count` (0-based): the tasks whose position in the
@@ -75,6 +91,8 @@ pub struct RunOptions {
     /// Draws the figures of a whole study once it is summarised
     /// (`discflow_figures::draw`); `None`: results and tables only.
     pub figures: Option<DrawFigures>,
+    /// Kept current with the steps and replicas done, when set.
+    pub counter: Option<Arc<ProgressCounter>>,
 }
 
 /// Draws a finished study's figures into an output folder and returns the
@@ -92,6 +110,7 @@ impl RunOptions {
             fresh: false,
             check_every: None,
             figures: None,
+            counter: None,
         }
     }
 }
@@ -516,6 +535,7 @@ fn interrupted(opts: &RunOptions, finished: usize, total: usize) -> RunError {
 /// else a line per finished replica (a batch log), nothing when quiet.
 struct Board {
     bar: Option<ProgressBar>,
+    counter: Option<Arc<ProgressCounter>>,
     lines: bool,
     done: AtomicU32,
     total: usize,
@@ -563,9 +583,17 @@ impl Board {
             bar.set_message(format!("{finished_before}/{n} replicas"));
             bar
         });
+        if let Some(c) = &opts.counter {
+            c.total_steps.store(total_steps, Ordering::Relaxed);
+            c.done_steps.store(done_steps, Ordering::Relaxed);
+            c.total_replicas.store(n as u32, Ordering::Relaxed);
+            c.done_replicas
+                .store(finished_before as u32, Ordering::Relaxed);
+        }
         Self {
             lines: show && bar.is_none(),
             bar,
+            counter: opts.counter.clone(),
             done: AtomicU32::new(finished_before as u32),
             total: n,
             started: Instant::now(),
@@ -577,12 +605,18 @@ impl Board {
         if let Some(b) = &self.bar {
             b.inc(k);
         }
+        if let Some(c) = &self.counter {
+            c.done_steps.fetch_add(k, Ordering::Relaxed);
+        }
     }
 
     /// A replica finished.
     fn finished(&self, set: &RunSet, task: Task, res: &ReplicaResult) {
         let k = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         let n = self.total;
+        if let Some(c) = &self.counter {
+            c.done_replicas.store(k, Ordering::Relaxed);
+        }
         if let Some(b) = &self.bar {
             b.set_message(format!("{k}/{n} replicas"));
         }

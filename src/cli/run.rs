@@ -74,6 +74,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
         fresh: args.fresh,
         check_every: args.check,
         figures: Some(discflow_figures::draw),
+        counter: None,
     };
     let summary = runner::run(&study, &opts).map_err(|e| match e {
         RunError::Scenario(_) => Failure::input(e),
