@@ -255,3 +255,74 @@ fn bench_reports_a_rate_and_rejects_unknown_systems() {
         "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, md-hopper-flow, all\n"
     );
 }
+
+/// The git commit of this checkout, if git and a checkout are here.
+fn git_head() -> Option<String> {
+    let out = Command::new("git")
+        .args(["-C", env!("CARGO_MANIFEST_DIR"), "rev-parse", "HEAD"])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+#[test]
+fn results_and_version_carry_their_provenance() {
+    let dir = tempfile::tempdir().unwrap();
+    let commit = git_head().unwrap_or_else(|| "unknown".into());
+    let version = discflow(dir.path(), &["--version"]);
+    let version = String::from_utf8_lossy(&version.stdout).into_owned();
+    assert!(
+        version.starts_with(&format!(
+            "discflow {} (commit {commit}, rustc ",
+            env!("CARGO_PKG_VERSION")
+        )),
+        "{version}"
+    );
+    let out = discflow(
+        dir.path(),
+        &["run", &small(), "--threads", "2", "--out", "o", "--quiet"],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let json = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("o").join(f)).unwrap())
+            .unwrap()
+    };
+    let run = json("run.json")["provenance"].clone();
+    assert_eq!(run["commit"], commit.as_str());
+    assert_eq!(run["threads"], 2);
+    assert!(run["rustc"].as_str().unwrap().starts_with("rustc "));
+    assert!(["AVX", "SSE2", "scalar"].contains(&run["kernel"].as_str().unwrap()));
+    assert!(!run["host"].as_str().unwrap().is_empty());
+    let stamp = |k: &str| run[k].as_str().unwrap().to_string();
+    let (started, finished) = (stamp("started"), stamp("finished"));
+    assert!(
+        started.len() == 20 && started.ends_with('Z') && started <= finished,
+        "{run}"
+    );
+    // every replica file names the build, not the run (its bytes stay the
+    // same for the same inputs)
+    let replica = json("replicas/p0000-r0000.json")["provenance"].clone();
+    let keys: Vec<&str> = replica
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    assert_eq!(keys, ["commit", "discflow", "kernel", "rustc"]);
+    assert_eq!(replica["commit"], run["commit"]);
+    // the provenance is not part of the scenario's identity: the folder
+    // resumes (here: is complete) under a run recorded differently
+    let mut record = json("run.json");
+    record["provenance"]["commit"] = "0123".into();
+    std::fs::write(dir.path().join("o/run.json"), record.to_string()).unwrap();
+    let again = discflow(dir.path(), &["run", &small(), "--out", "o"]);
+    assert!(again.status.success(), "{}", stderr(&again));
+    assert!(
+        stderr(&again).contains("already finished"),
+        "{}",
+        stderr(&again)
+    );
+    assert_eq!(json("run.json")["provenance"]["commit"], commit.as_str());
+}

@@ -84,9 +84,29 @@ fn json_files(dir: &Path) -> Vec<PathBuf> {
     v
 }
 
-/// Every result file of `b` equals the one of `a`, byte for byte.
+/// `run.json` without its provenance (the run's host, threads and times,
+/// which differ from run to run), after checking that it has one.
+fn run_record(dir: &Path) -> serde_json::Value {
+    let path = dir.join("run.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let p = v
+        .as_object_mut()
+        .unwrap()
+        .remove("provenance")
+        .expect("run.json has its provenance");
+    assert!(
+        p["finished"].is_string(),
+        "a finished run records its end: {p}"
+    );
+    v
+}
+
+/// Every result file of `b` equals the one of `a`, byte for byte (`run.json`
+/// outside its provenance).
 fn assert_same_results(a: &Path, b: &Path) {
-    for f in ["summary.json", "summary.csv", "run.json", "scenario.toml"] {
+    assert_eq!(run_record(a), run_record(b), "run.json differs");
+    for f in ["summary.json", "summary.csv", "scenario.toml"] {
         let (x, y) = (a.join(f), b.join(f));
         assert_eq!(
             std::fs::read(&x).unwrap_or_else(|e| panic!("{}: {e}", x.display())),

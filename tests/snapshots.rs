@@ -40,9 +40,18 @@ fn summary_of(file: &str) -> String {
     run_files(file).0
 }
 
+/// A replica file up to its provenance (the build that ran it: a new
+/// commit each time), which is its last field.
+fn without_provenance(replica: &str) -> String {
+    let cut = replica
+        .find(",\n  \"provenance\": {")
+        .expect("a replica file names the build that ran it");
+    format!("{}\n}}\n", &replica[..cut])
+}
+
 #[test]
 fn small_hopper_replica_file() {
-    insta::assert_snapshot!(run_files("small-hopper.toml").1);
+    insta::assert_snapshot!(without_provenance(&run_files("small-hopper.toml").1));
 }
 
 #[test]

@@ -92,6 +92,18 @@ fn shards_merged_are_byte_identical_to_one_run() {
     for f in &names {
         let a = std::fs::read(d.join("whole").join(f)).unwrap();
         let b = std::fs::read(d.join("merged").join(f)).unwrap();
+        if f == "run.json" {
+            // the same record; the single run's provenance says when it ran,
+            // a merge has none (its shards' folders keep theirs)
+            let mut a: serde_json::Value = serde_json::from_slice(&a).unwrap();
+            let b: serde_json::Value = serde_json::from_slice(&b).unwrap();
+            assert!(a.as_object_mut().unwrap().remove("provenance").is_some());
+            assert_eq!(
+                a, b,
+                "run.json differs between the single run and the merged shards"
+            );
+            continue;
+        }
         assert!(
             a == b,
             "{f} differs between the single run and the merged shards"

@@ -10,6 +10,7 @@ tests that compare with it are skipped, unless ``DISCFLOW_REQUIRE_CLI=1``
 from __future__ import annotations
 
 import filecmp
+import json
 import os
 import signal
 import subprocess
@@ -46,13 +47,29 @@ def run_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([cli(), *args], capture_output=True, text=True)
 
 
+def run_record(path: Path) -> dict:
+    """run.json without its provenance (when and where it ran)."""
+    record = json.loads(path.read_text())
+    provenance = record.pop("provenance")
+    assert provenance["finished"] >= provenance["started"]
+    return record
+
+
 def same_tree(a: Path, b: Path) -> None:
-    """Every file under a and b, byte for byte."""
+    """Every file under a and b, byte for byte (run.json outside its provenance)."""
     files_a = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
     files_b = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
     assert files_a == files_b
-    differ = [str(f) for f in files_a if not filecmp.cmp(a / f, b / f, shallow=False)]
+    assert run_record(a / "run.json") == run_record(b / "run.json")
+    differ = [
+        str(f)
+        for f in files_a
+        if f.name != "run.json" and not filecmp.cmp(a / f, b / f, shallow=False)
+    ]
     assert differ == []
+    # the replica files name the build that wrote them: the same one
+    replica = json.loads(next((a / "replicas").glob("*.json")).read_text())
+    assert replica["provenance"]["rustc"].startswith("rustc ")
 
 
 def test_a_bad_field_raises_the_located_message_of_the_command_line(tmp_path):

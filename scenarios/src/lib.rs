@@ -18,6 +18,7 @@ pub mod embedded;
 pub mod load;
 pub mod merge;
 pub mod outputs;
+pub mod provenance;
 pub mod replica;
 pub mod results;
 pub mod runner;

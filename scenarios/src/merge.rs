@@ -109,6 +109,7 @@ pub fn merge(
     write("scenario.toml", &scenario)?;
     let whole = RunRecord {
         shard: None,
+        provenance: None,
         ..record
     };
     write("run.json", &results::to_json(&whole))?;

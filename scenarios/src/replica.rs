@@ -150,5 +150,6 @@ pub fn run_with(
         longest_gap: outcome.longest_gap,
         stopped_early: outcome.stopped_early,
         observers: outcome.observers.into_iter().collect(),
+        provenance: Some(crate::provenance::Build::current()),
     })
 }

@@ -48,6 +48,9 @@ pub struct ReplicaResult {
     /// Each observer's result, keyed by type name (`Name_2` for a second
     /// observer of the same type: [`discflow_core::observer::keys`]).
     pub observers: serde_json::Map<String, serde_json::Value>,
+    /// The build that ran it (absent in files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<crate::provenance::Build>,
 }
 
 /// A replica's line in the summary.

@@ -13,6 +13,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::provenance::RunProvenance;
 use crate::replica;
 use crate::results::{self, ReplicaResult, Results, Summary};
 use crate::study::{RunSet, Study, Task};
@@ -132,6 +133,10 @@ pub struct RunRecord {
     /// holds the results of exactly one scenario.
     #[serde(default)]
     pub hash: Option<String>,
+    /// The build and the run that wrote the folder last (not compared on
+    /// resume: any build may continue a folder).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub provenance: Option<crate::provenance::RunProvenance>,
 }
 
 /// Why a run failed.
@@ -251,6 +256,7 @@ pub fn record(study: &Study, shard: Option<Shard>) -> RunRecord {
         overrides: study.overrides.iter().map(|o| o.to_arg()).collect(),
         shard,
         hash: Some(scenario_hash(&document_toml(study))),
+        provenance: None,
     }
 }
 
@@ -388,13 +394,15 @@ pub fn document_toml(study: &Study) -> String {
 pub fn run(study: &Study, opts: &RunOptions) -> Result<Option<Summary>, RunError> {
     prepare_output(&opts.out)?;
     let _lock = lock_output(&opts.out)?;
-    let record = record(study, opts.shard);
+    let mut record = record(study, opts.shard);
     claim_output(&opts.out, &record, opts.fresh)?;
     let write = |name: &str, text: &str| {
         let path = opts.out.join(name);
         results::write_atomic(&path, text.as_bytes()).map_err(|e| output_error(&path, e))
     };
     write("scenario.toml", &document_toml(study))?;
+    let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
+    record.provenance = Some(RunProvenance::start(threads));
     write("run.json", &results::to_json(&record))?;
 
     let all = study.tasks();
@@ -405,6 +413,10 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<Option<Summary>, RunError
         .map(|(_, t)| *t)
         .collect();
     let results = execute(study, &tasks, opts)?;
+    if let Some(p) = &mut record.provenance {
+        p.finished = Some(crate::provenance::utc_now());
+    }
+    write("run.json", &results::to_json(&record))?;
     if opts.shard.is_some() {
         return Ok(None);
     }

@@ -30,7 +30,7 @@ use discflow_scenarios::{LoadedScenario, Override, Study};
 ///
 /// Without a command, runs the embedded quick-start scenario.
 #[derive(Debug, Parser)]
-#[command(name = "discflow", version, about, long_about = None)]
+#[command(name = "discflow", version = discflow_scenarios::provenance::VERSION, about, long_about = None)]
 pub struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

@@ -18,3 +18,15 @@ mod storage;
 
 pub use layout::{GridLayout, MAX_CELLS, Periodic};
 pub use storage::{CellGrid, Slot};
+
+/// The overlap kernel this processor runs: `AVX` (chosen at run time),
+/// `SSE2` (every x86-64) or `scalar`; the same results in every case.
+pub fn overlap_kernel() -> &'static str {
+    if kernels::has_avx() {
+        "AVX"
+    } else if cfg!(target_arch = "x86_64") {
+        "SSE2"
+    } else {
+        "scalar"
+    }
+}
