@@ -165,11 +165,23 @@ fn a_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
         let p: PathBuf = entry.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();
         if p.is_file() && !name.starts_with('.') {
-            assert_eq!(
+            let (a, b) = (
                 std::fs::read(&p).unwrap(),
                 std::fs::read(out.join(&name)).unwrap_or_default(),
-                "{name} differs between the SLURM run and one machine"
             );
+            if name == "run.json" {
+                // the same record; the single run's provenance says when and
+                // where it ran, a merge has none
+                let mut a: serde_json::Value = serde_json::from_slice(&a).unwrap();
+                let b: serde_json::Value = serde_json::from_slice(&b).unwrap();
+                assert!(a.as_object_mut().unwrap().remove("provenance").is_some());
+                assert_eq!(
+                    a, b,
+                    "run.json differs between the SLURM run and one machine"
+                );
+            } else {
+                assert_eq!(a, b, "{name} differs between the SLURM run and one machine");
+            }
             compared += 1;
         }
     }

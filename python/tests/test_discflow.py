@@ -61,15 +61,36 @@ def same_tree(a: Path, b: Path) -> None:
     files_b = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
     assert files_a == files_b
     assert run_record(a / "run.json") == run_record(b / "run.json")
+    build = [
+        json.loads(next((x / "replicas").glob("*.json")).read_text())["provenance"] for x in (a, b)
+    ]
+    assert build[0] == build[1], (
+        "the CLI binary and the Python extension come from different builds: "
+        "rebuild both (cargo build --release; pip install ./python)"
+    )
     differ = [
         str(f)
         for f in files_a
         if f.name != "run.json" and not filecmp.cmp(a / f, b / f, shallow=False)
     ]
     assert differ == []
-    # the replica files name the build that wrote them: the same one
-    replica = json.loads(next((a / "replicas").glob("*.json")).read_text())
-    assert replica["provenance"]["rustc"].startswith("rustc ")
+    assert build[0]["rustc"].startswith("rustc ")
+
+
+def interrupted(script: str) -> tuple[str, str]:
+    """Runs `script` in a Python of its own, sends it SIGINT a second after
+    it prints "running", and returns what it printed after that; it must
+    exit with status 3 (its KeyboardInterrupt handler's)."""
+    child = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    assert child.stdout is not None
+    assert child.stdout.readline().strip() == "running"
+    time.sleep(1.0)
+    child.send_signal(signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=120)
+    assert child.returncode == 3, stderr
+    return stdout, stderr
 
 
 def test_a_bad_field_raises_the_located_message_of_the_command_line(tmp_path):
@@ -186,15 +207,7 @@ def test_ctrl_c_raises_keyboard_interrupt_after_the_checkpoints_and_a_rerun_resu
             sys.exit(3)
         """
     )
-    child = subprocess.Popen(
-        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    assert child.stdout is not None
-    assert child.stdout.readline().strip() == "running"
-    time.sleep(1.0)
-    child.send_signal(signal.SIGINT)
-    stdout, stderr = child.communicate(timeout=120)
-    assert child.returncode == 3, stderr
+    stdout, stderr = interrupted(script)
     assert stdout.strip() == "interrupted"
     assert len(list((out / "checkpoints").glob("*"))) == 2, stderr
     # the same call resumes, and ends with the bytes of a run never stopped
@@ -268,15 +281,7 @@ def test_ctrl_c_stops_advance_between_steps():
             sys.exit(3)
         """
     )
-    child = subprocess.Popen(
-        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
-    assert child.stdout is not None
-    assert child.stdout.readline().strip() == "running"
-    time.sleep(1.0)
-    child.send_signal(signal.SIGINT)
-    stdout, stderr = child.communicate(timeout=30)
-    assert child.returncode == 3, stderr
+    stdout, stderr = interrupted(script)
     assert 0 < int(stdout.strip()) < 10**12
 
 
