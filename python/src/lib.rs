@@ -256,9 +256,9 @@ fn run_watching_signals<T: Send + 'static>(
 }
 
 /// One replica of one point of a scenario, stepped from Python: the
-/// engine a run uses for that replica (the same seed, so the same states
-/// as in `run`'s replica before its windows begin), without the windows
-/// and observers of a run.
+/// engine a run builds for that replica (the same seed, placement and
+/// dynamics, so the same starting state), without a run's windows and
+/// observers.
 #[pyclass(module = "discflow._discflow")]
 struct Simulation {
     /// Behind a lock: Python objects may be shared between threads.
