@@ -37,6 +37,7 @@ __all__ = [
     "example",
     "examples",
     "example_text",
+    "register_proposal",
 ]
 
 __version__ = _discflow.__version__
@@ -278,6 +279,32 @@ def example(name: str, set: Overrides = None) -> Scenario:
     """An embedded scenario by name (:func:`examples` lists them), for
     example ``example("quickstart")`` or ``example("paper-fig3-alpha0333")``."""
     return Scenario(_discflow.Scenario.example(name, _overrides(set)))
+
+
+def register_proposal(name: str, rule: Any) -> None:
+    """Registers a move rule written in Python, for scenarios that say
+    ``proposal = { type = "Python", rule = "NAME" }`` in a Monte Carlo
+    ``[model]`` (register it before loading them).
+
+    ``rule.propose(i, state, rng)`` returns the displacement ``(dx, dy)``
+    to try for particle ``i``; ``state`` reads the system during the call
+    (``state.position(j)``, ``state.diameter(j)``, ``state.n_hit(j)``,
+    ``state.n_no_hit(j)``, ``len(state)``) and ``rng`` is the replica's
+    random stream (``rng.normal()``, ``rng.uniform()``: draw from it, and
+    runs stay reproducible). Each trial takes the GIL, so such a run is
+    for prototyping; write the rule in Rust to run it at full speed.
+
+    An exception in ``propose`` (or a result that is not two finite
+    numbers) stops the run and is raised by :meth:`Scenario.run` or
+    :meth:`Simulation.advance`; what the run wrote after it (checkpoints,
+    replica files) is deleted.
+
+    >>> class Square:
+    ...     def propose(self, i, state, rng):
+    ...         return (0.1 * (rng.uniform() - 0.5), 0.1 * (rng.uniform() - 0.5))
+    >>> discflow.register_proposal("square", Square())
+    """
+    _discflow.register_proposal(name, rule)
 
 
 def examples() -> list[str]:

@@ -16,6 +16,8 @@ use discflow_scenarios::{
     embedded, replica, runner,
 };
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
+
+mod move_rule;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -188,7 +190,13 @@ impl Scenario {
             )?;
             Ok(())
         };
-        run_watching_signals(py, move || runner::run(&study, &opts), report)?;
+        let outcome = run_watching_signals(py, move || runner::run(&study, &opts), report);
+        if let Some((e, when)) = move_rule::take_failure() {
+            runner::clear_interrupt();
+            move_rule::discard_since(&out, when);
+            return Err(e);
+        }
+        outcome?;
         Ok(out)
     }
 
@@ -343,6 +351,9 @@ impl Simulation {
             let (done, egress, outcome) = py.detach(|| {
                 let (mut done, mut egress) = (0, 0);
                 for _ in 0..chunk {
+                    if move_rule::failed() {
+                        break;
+                    }
                     match engine.step_once() {
                         Ok(events) => {
                             done += 1;
@@ -360,6 +371,10 @@ impl Simulation {
             state.egress += egress;
             let step = state.steps + 1;
             drop(state);
+            if let Some((e, _)) = move_rule::take_failure() {
+                runner::clear_interrupt();
+                return Err(e);
+            }
             outcome.map_err(|e| RunFailure::new_err(format!("step {step}: {e}")))?;
             left -= chunk;
             py.check_signals()?;
@@ -506,6 +521,7 @@ fn _discflow(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Simulation>()?;
     m.add_function(wrap_pyfunction!(examples, m)?)?;
     m.add_function(wrap_pyfunction!(example_text, m)?)?;
+    m.add_function(wrap_pyfunction!(move_rule::register_proposal, m)?)?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("RunFailure", m.py().get_type::<RunFailure>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

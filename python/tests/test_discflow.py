@@ -313,3 +313,96 @@ def test_progress_true_draws_a_tqdm_bar_when_tqdm_is_installed(tmp_path, capsys)
     assert "quickstart" in err and "100%" in err and "2/2 replicas" in err
     with pytest.raises(discflow.ScenarioError, match="progress: expected True, False or a callable"):
         discflow.Scenario.from_toml(SMALL, set=SHORT).run(out=tmp_path / "t", progress="yes")
+
+
+PY_RULE = SMALL.replace(
+    'proposal = { type = "GaussianTetris", sigma = 0.05, alpha = 0.333 }',
+    'proposal = { type = "Python", rule = "test-gauss" }',
+)
+
+
+class DrivenGauss:
+    """The Tetris proposal's shape, in Python."""
+
+    def propose(self, i, state, rng):
+        assert 0 <= i < len(state) and state.diameter(i) == 1.0
+        x, y = state.position(i)
+        return (0.05 * rng.normal(), 0.05 * rng.normal() - 0.333 * 0.05)
+
+
+def test_an_unregistered_python_rule_is_a_located_error():
+    with pytest.raises(discflow.ScenarioError) as err:
+        discflow.Scenario.from_toml(PY_RULE.replace("test-gauss", "nobody"), label="cell")
+    line = PY_RULE.replace("test-gauss", "nobody").splitlines().index(
+        'proposal = { type = "Python", rule = "nobody" }'
+    ) + 1
+    assert str(err.value).startswith(
+        f"cell:{line}:31: model.proposal.rule: no Python move rule `nobody` is registered"
+    )
+
+
+def test_a_python_move_rule_runs_reproducibly_without_overlaps(tmp_path):
+    np = pytest.importorskip("numpy")
+    discflow.register_proposal("test-gauss", DrivenGauss())
+    scenario = discflow.Scenario.from_toml(PY_RULE, set=SHORT)
+    a, b = discflow.Simulation(scenario), discflow.Simulation(scenario)
+    a.advance(40)
+    b.advance(40)
+    assert np.array_equal(a.positions, b.positions)
+    x, d = a.positions[a.active], a.diameters[a.active]
+    gap = np.linalg.norm(x[:, None] - x[None, :], axis=2) - (d[:, None] + d[None, :]) / 2
+    np.fill_diagonal(gap, 1.0)
+    assert gap.min() >= 0.0 and a.egress_count > 0
+    # a run's bytes do not depend on the thread count, with a Python rule too
+    one = scenario.run(out=tmp_path / "one", threads=1, progress=False)
+    two = scenario.run(out=tmp_path / "two", threads=2, progress=False)
+    for f in sorted((tmp_path / "one" / "replicas").glob("*.json")):
+        assert f.read_bytes() == (tmp_path / "two" / "replicas" / f.name).read_bytes()
+    assert one.summary["points"] == two.summary["points"]
+
+
+class RaisesLater:
+    def __init__(self, after):
+        self.calls, self.after = 0, after
+
+    def propose(self, i, state, rng):
+        self.calls += 1
+        if self.calls > self.after:
+            raise ValueError(f"boom at call {self.calls}")
+        return (0.0, -0.01)
+
+
+def test_a_python_rule_that_raises_stops_the_run_and_its_results_are_discarded(tmp_path):
+    discflow.register_proposal("test-gauss", RaisesLater(after=3000))
+    scenario = discflow.Scenario.from_toml(PY_RULE, set=SHORT)
+    with pytest.raises(ValueError, match="boom at call 3001"):
+        scenario.run(out=tmp_path / "r", progress=False)
+    left = sorted(p.name for p in (tmp_path / "r").iterdir() if not p.name.startswith("."))
+    assert left == ["replicas", "run.json", "scenario.toml"]
+    assert list((tmp_path / "r" / "replicas").iterdir()) == []
+    # a simulation stops after the step it raised in
+    discflow.register_proposal("test-gauss", RaisesLater(after=600))
+    sim = discflow.Simulation(scenario)
+    with pytest.raises(ValueError, match="boom at call 601"):
+        sim.advance(100)
+    assert sim.steps == 3  # 256 discs a cycle: the call 601 is in the third
+    # and a good rule runs again afterwards
+    discflow.register_proposal("test-gauss", DrivenGauss())
+    sim.advance(2)
+    assert sim.steps == 5
+
+
+def test_a_python_rule_must_return_two_finite_numbers():
+    class Wrong:
+        def __init__(self, value):
+            self.value = value
+
+        def propose(self, i, state, rng):
+            return self.value
+
+    for value, message in [(3, "must return two numbers"), ((0.1, float("nan")), "not finite")]:
+        discflow.register_proposal("test-gauss", Wrong(value))
+        with pytest.raises(RuntimeError, match=message):
+            discflow.Simulation(discflow.Scenario.from_toml(PY_RULE)).advance(1)
+    with pytest.raises(discflow.ScenarioError, match="has no method propose"):
+        discflow.register_proposal("test-gauss", object())
