@@ -16,7 +16,6 @@ use crate::neighbor_list::NeighborList;
 pub struct MdDynamics<C: ?Sized + ContactLaw> {
     contact: Box<C>,
     dt: f64,
-    gravity: f64,
     recycler: Recycler,
     accel: Vec<DVec2>,
     fixed: Fixed,
@@ -36,10 +35,12 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         Self {
             contact,
             dt: model.dt,
-            gravity: model.gravity,
             recycler,
             accel: Vec::new(),
-            fixed: Fixed::default(),
+            fixed: Fixed {
+                gravity: model.gravity,
+                ..Fixed::default()
+            },
             neighbors: NeighborList::new(model.skin),
             step: 0,
             min_radius: f64::INFINITY,
@@ -132,7 +133,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
     fn setup(&mut self, world: &mut World, _rng: &mut SimRng) -> Result<()> {
         let n = world.len();
         self.accel = vec![DVec2::ZERO; n];
-        self.fixed = Fixed::of(world, self.gravity);
+        self.fixed = Fixed::of(world, self.fixed.gravity);
         self.min_radius = world
             .particles()
             .radius
