@@ -147,13 +147,24 @@ fn assert_same_results(a: &Path, b: &Path) {
         "trajectory files differ"
     );
     for (x, y) in ta.iter().zip(&tb) {
-        assert!(x.extension().is_some_and(|e| e == "xyz"), "{}", x.display());
-        assert!(
-            std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
-            "{} differs",
-            y.display()
-        );
+        match x.extension().and_then(|e| e.to_str()) {
+            Some("xyz") => assert!(
+                std::fs::read(x).unwrap() == std::fs::read(y).unwrap(),
+                "{} differs",
+                y.display()
+            ),
+            // GSD places its index where its writes left it: the frames
+            // must agree, value for value, not the bytes
+            Some("gsd") => assert_eq!(gsd_frames(x), gsd_frames(y), "{} differs", y.display()),
+            _ => panic!("unexpected trajectory file {}", x.display()),
+        }
     }
+}
+
+/// Every frame of a GSD file.
+fn gsd_frames(path: &Path) -> Vec<discflow::core::gsd::Frame> {
+    let r = discflow::core::gsd::Reader::open(path).unwrap();
+    (0..r.frames()).map(|k| r.frame(k).unwrap()).collect()
 }
 
 fn args(base: &[&str], out: &Path) -> Vec<String> {
@@ -186,6 +197,8 @@ fn mc_args(checkpoints: bool) -> Vec<String> {
             "run.checkpoint=5000".into(),
             "--set".into(),
             "observers.3={type=\"Trajectory\", every=7000, final=true}".into(),
+            "--set".into(),
+            "observers.4={type=\"Trajectory\", every=7000, final=true, format=\"gsd\"}".into(),
         ]);
     }
     v
@@ -218,6 +231,67 @@ fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
         .count();
     // measured steps 0, 7000, ..., 56000 and the final 60000
     assert_eq!(frames, 10);
+    let frames = gsd_frames(&killed.join("trajectories/p0000-r0001.gsd"));
+    let steps: Vec<u64> = frames.iter().map(|f| f.step).collect();
+    assert_eq!(
+        steps,
+        [
+            0, 7000, 14000, 21000, 28000, 35000, 42000, 49000, 56000, 60000
+        ]
+    );
+}
+
+#[test]
+fn trajectories_killed_after_a_checkpoint_keep_the_frames_it_counted_and_go_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "run",
+        &scenario("snapshot/small-hopper.toml"),
+        "--set",
+        "run.measure=60000",
+        "--set",
+        "run.checkpoint=5000",
+        "--set",
+        "observers=[{type=\"FlowRate\"}, {type=\"Trajectory\", every=1000}, \
+         {type=\"Trajectory\", every=1000, format=\"gsd\"}]",
+        "--replicas",
+        "1",
+    ]
+    .map(String::from);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let mut child = spawn(&args(&base, &killed));
+    let cp = killed.join("checkpoints/p0000-r0000.json");
+    let xyz = killed.join("trajectories/p0000-r0000.xyz.part");
+    // a checkpoint that counts written frames, and frames written after it
+    // (which the resumed run must drop and write again)
+    let counted = || -> Option<u64> {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&cp).ok()?).ok()?;
+        v["observers"]
+            .as_array()?
+            .iter()
+            .find_map(|o| o["bytes"].as_u64().filter(|b| *b > 0))
+    };
+    wait_for("a checkpoint with frames, and a frame after it", || {
+        counted().is_some_and(|b| std::fs::metadata(&xyz).is_ok_and(|m| m.len() > b))
+    });
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !killed.join("summary.json").exists(),
+        "killed before the end"
+    );
+    let o = run(&args(&base, &killed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_results(&whole, &killed);
+    assert_eq!(
+        gsd_frames(&killed.join("trajectories/p0000-r0000.gsd")).len(),
+        61
+    );
 }
 
 #[test]
@@ -676,6 +750,105 @@ fn a_trajectory_frame_starts_another_scenario_exactly() {
         &dir.path().join("second"),
     ));
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// Runs `scenario` with an XYZ and a GSD trajectory of the same frames;
+/// returns the two files.
+fn both_trajectories(
+    dir: &Path,
+    scenario_file: &str,
+    extra: &[&str],
+    every: &str,
+) -> (PathBuf, PathBuf) {
+    let observers = format!(
+        "observers=[{{type=\"FlowRate\"}}, {{type=\"Trajectory\", every={every}, final=true}}, \
+         {{type=\"Trajectory\", every={every}, final=true, format=\"gsd\"}}]"
+    );
+    let mut a: Vec<&str> = vec!["run", scenario_file, "--set", &observers];
+    a.extend(extra);
+    let o = run(&args(&a, dir));
+    assert!(o.status.success(), "{}", stderr(&o));
+    (
+        dir.join("trajectories/p0000-r0000.xyz"),
+        dir.join("trajectories/p0000-r0000.gsd"),
+    )
+}
+
+#[test]
+fn gsd_frames_hold_the_values_of_the_xyz_frames_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let md = scenario("bench/md-hopper.toml");
+    let cases = [
+        (
+            scenario("snapshot/small-hopper.toml"),
+            vec!["--set", "run.measure=3000"],
+            "1000",
+            4,
+        ),
+        (
+            md,
+            vec![
+                "--set",
+                "particles.0.count=300",
+                "--set",
+                "model.dt=0.01",
+                "--set",
+                "run.warmup=100",
+                "--set",
+                "run.measure=300",
+            ],
+            "100",
+            4,
+        ),
+    ];
+    for (k, (file, extra, every, frames)) in cases.iter().enumerate() {
+        let (xyz_file, gsd_file) =
+            both_trajectories(&dir.path().join(k.to_string()), file, extra, every);
+        let text = std::fs::read_to_string(&xyz_file).unwrap();
+        let r = discflow::core::gsd::Reader::open(&gsd_file).unwrap();
+        assert_eq!(r.frames(), *frames, "{file}");
+        let mut moving = false;
+        for f in 0..*frames {
+            let (x, _) = discflow::core::xyz::read_frame(&text, f as i64).unwrap();
+            let g = r.frame(f).unwrap();
+            assert_eq!(x.discs, g.discs(), "{file}: frame {f}");
+            moving |= x.discs.iter().any(|d| d.velocity != DVec2::ZERO);
+            let comment = text.lines().nth(x.line).unwrap();
+            assert!(
+                comment.contains(&format!(" Step={} Time={} ", g.step, g.time)),
+                "{comment}"
+            );
+        }
+        assert_eq!(moving, k == 1, "velocities are zero only in Monte Carlo");
+    }
+}
+
+#[test]
+fn a_gsd_frame_starts_another_scenario_as_its_xyz_frame_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = scenario("snapshot/small-hopper.toml");
+    let (xyz_file, gsd_file) = both_trajectories(dir.path(), &small, &[], "1000");
+    let start = |file: &Path, frame: i64| {
+        let placement = format!(
+            "placement={{type=\"FromFile\", file=\"{}\", frame={frame}}}",
+            file.display()
+        );
+        let loaded = load_file(
+            &root().join("scenarios/snapshot/small-hopper.toml"),
+            &[discflow::scenarios::Override::parse(&placement).unwrap()],
+        )
+        .unwrap();
+        replica::initial_world(&loaded, 99).unwrap()
+    };
+    for frame in [0, 1, -1] {
+        let (a, b) = (start(&xyz_file, frame), start(&gsd_file, frame));
+        let (pa, pb) = (a.particles(), b.particles());
+        assert_eq!(pa.position, pb.position, "frame {frame}");
+        assert_eq!(pa.velocity, pb.velocity, "frame {frame}");
+        assert_eq!(pa.streak, pb.streak, "frame {frame}");
+        assert_eq!(pa.state, pb.state, "frame {frame}");
+        invariants::check(&b, expect(&b)).unwrap();
+    }
 }
 
 #[test]

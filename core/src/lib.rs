@@ -35,6 +35,7 @@ pub mod event;
 pub mod exit;
 pub mod geometry;
 pub mod grid;
+pub mod gsd;
 pub mod invariants;
 pub mod observer;
 pub mod outputs;

@@ -234,22 +234,8 @@ pub fn read_frame(text: &str, index: i64) -> Result<(Frame, usize), String> {
         frames.push((k + 1, k));
         k += 2 + n;
     }
-    if frames.is_empty() {
-        return Err("the file holds no frame".to_string());
-    }
     let count = frames.len();
-    let pick = if index < 0 {
-        count as i64 + index
-    } else {
-        index
-    };
-    if pick < 0 || pick >= count as i64 {
-        return Err(format!(
-            "frame {index} does not exist: the file holds {count} frame{} (0 to {}, or -1 for the last)",
-            if count == 1 { "" } else { "s" },
-            count - 1
-        ));
-    }
+    let pick = pick_frame(index, count as u64)?;
     let (line, start) = frames[pick as usize];
     let n: usize = all[start].trim().parse().unwrap_or(0);
     let c = columns(all[start + 1], line + 1)?;
@@ -260,4 +246,21 @@ pub fn read_frame(text: &str, index: i64) -> Result<(Frame, usize), String> {
         discs.push(disc(&fields, &c, l + 1)?);
     }
     Ok((Frame { line, discs }, count))
+}
+
+/// Which of `count` frames `index` names, counted as in Python: 0 the
+/// first, -1 the last.
+pub fn pick_frame(index: i64, count: u64) -> Result<u64, String> {
+    if count == 0 {
+        return Err("the file holds no frame".to_string());
+    }
+    let last = i64::try_from(count - 1).unwrap_or(i64::MAX);
+    let pick = if index < 0 { last + 1 + index } else { index };
+    if pick < 0 || pick > last {
+        return Err(format!(
+            "frame {index} does not exist: the file holds {count} frame{} (0 to {last}, or -1 for the last)",
+            if count == 1 { "" } else { "s" },
+        ));
+    }
+    Ok(pick as u64)
 }

@@ -1,14 +1,20 @@
-//! The initial state read from an extended-XYZ file (a `Trajectory` frame).
+//! The initial state read from a frame of a `Trajectory` (extended XYZ or GSD).
+
+use std::path::Path;
 
 use discflow_core::world::Overlap;
+use discflow_core::xyz::Disc;
 use discflow_core::{
-    DVec2, FieldError, Placement, PluginInfo, PluginKind, SimRng, World, inventory, xyz,
+    DVec2, FieldError, Placement, PluginInfo, PluginKind, SimRng, World, gsd, inventory, xyz,
 };
 use serde::{Deserialize, Serialize};
 
-/// Starts from a frame of an extended-XYZ file, such as one written by the
-/// `Trajectory` observer: positions, and velocities and counters when the
-/// file has them. The file's discs must match the scenario's
+/// Starts from a frame of an extended-XYZ or GSD file (by its `.gsd`
+/// extension), such as one written by the `Trajectory` observer:
+/// positions, and velocities and counters when the file has them. A GSD
+/// frame written by discflow gives back the exact values; one written by
+/// another program is read from its HOOMD chunks (single precision, in its
+/// own coordinates: HOOMD's box is centred on the origin). The file's discs must match the scenario's
 /// `[[particles]]` groups (the same number of discs of each diameter); each
 /// disc takes its diameter from the file and its mass from its group.
 /// Discs must not overlap each other or a boundary by more than
@@ -27,7 +33,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FromFile {
-    /// The extended-XYZ file.
+    /// The extended-XYZ or GSD file.
     pub file: String,
     /// Which frame: 0 the first, -1 the last.
     #[serde(default = "default_frame")]
@@ -47,29 +53,21 @@ impl Placement for FromFile {
         if self.file.trim().is_empty() {
             return Err(FieldError::new(
                 "file",
-                "expected the path of an extended-XYZ file",
+                "expected the path of an extended-XYZ or GSD file",
             ));
         }
         discflow_core::error::non_negative("overlap_tolerance", self.overlap_tolerance)
     }
 
     fn place(&self, world: &mut World, _rng: &mut SimRng) -> Result<(), FieldError> {
-        let text = std::fs::read_to_string(&self.file).map_err(|e| {
-            FieldError::new("placement.file", format!("cannot read {}: {e}", self.file))
-        })?;
-        let (frame, count) = xyz::read_frame(&text, self.frame)
-            .map_err(|e| FieldError::new("placement.file", format!("{}: {e}", self.file)))?;
-        let here = format!(
-            "{} (frame {} of {count}, line {})",
-            self.file, self.frame, frame.line
-        );
+        let (discs, here) = self.read()?;
         let n = world.len();
-        if frame.discs.len() != n {
+        if discs.len() != n {
             return Err(FieldError::new(
                 "placement.file",
                 format!(
                     "{here} holds {} discs, the scenario's [[particles]] {n}",
-                    frame.discs.len()
+                    discs.len()
                 ),
             ));
         }
@@ -84,8 +82,9 @@ impl Placement for FromFile {
             }
         }
         let mut assigned = Vec::with_capacity(n);
-        for (i, d) in frame.discs.iter().enumerate() {
-            let tol = 1e-9 * d.diameter.max(1.0);
+        for (i, d) in discs.iter().enumerate() {
+            // wide enough for the single precision of a foreign GSD file
+            let tol = 1e-6 * d.diameter.max(1.0);
             let Some(k) = kinds
                 .iter_mut()
                 .find(|k| (k.0 - d.diameter).abs() <= tol && k.3 > 0)
@@ -110,12 +109,12 @@ impl Placement for FromFile {
                 p.radius[i] = 0.5 * d;
                 p.mass[i] = m;
                 p.group[i] = g;
-                p.velocity[i] = frame.discs[i].velocity;
-                p.streak[i] = frame.discs[i].streak;
+                p.velocity[i] = discs[i].velocity;
+                p.streak[i] = discs[i].streak;
             }
         }
         let area = world.scene().area();
-        for (i, d) in frame.discs.iter().enumerate() {
+        for (i, d) in discs.iter().enumerate() {
             if !d.active {
                 continue;
             }
@@ -137,6 +136,31 @@ impl Placement for FromFile {
         }
         check_overlaps(world, self.overlap_tolerance)
             .map_err(|m| FieldError::new("placement.file", format!("{here}: {m}")))
+    }
+}
+
+impl FromFile {
+    /// The frame's discs, and where they come from for messages: a GSD
+    /// file by its `.gsd` extension, extended XYZ otherwise.
+    fn read(&self) -> Result<(Vec<Disc>, String), FieldError> {
+        let failed = |e: String| FieldError::new("placement.file", e);
+        if self.file.ends_with(".gsd") {
+            let file = gsd::Reader::open(Path::new(&self.file)).map_err(failed)?;
+            let (frame, count) = file
+                .frame_at(self.frame)
+                .map_err(|e| failed(format!("{}: {e}", self.file)))?;
+            let here = format!("{} (frame {} of {count})", self.file, self.frame);
+            return Ok((frame.discs(), here));
+        }
+        let text = std::fs::read_to_string(&self.file)
+            .map_err(|e| failed(format!("cannot read {}: {e}", self.file)))?;
+        let (frame, count) = xyz::read_frame(&text, self.frame)
+            .map_err(|e| failed(format!("{}: {e}", self.file)))?;
+        let here = format!(
+            "{} (frame {} of {count}, line {})",
+            self.file, self.frame, frame.line
+        );
+        Ok((frame.discs, here))
     }
 }
 
@@ -170,7 +194,7 @@ inventory::submit! {
     PluginInfo {
         kind: PluginKind::Placement,
         name: "FromFile",
-        summary: "the initial state from a frame of an extended-XYZ file (a Trajectory), checked for overlaps",
+        summary: "the initial state from a frame of an extended-XYZ or GSD file (a Trajectory), checked for overlaps",
         example: "type = \"FromFile\"\nfile = \"results/settle/trajectories/p0000-r0000.xyz\"\nframe = -1                # optional: the last frame\noverlap_tolerance = 0.0   # optional",
     }
 }

@@ -7,10 +7,12 @@
 //!   the steady state;
 //! - [`EgressIntervals`]: time lapses between egress events and their CCDF;
 //! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF;
-//! - [`Trajectory`]: frames in extended XYZ for OVITO, or to start another run.
+//! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
+//!   start another run.
 
 pub mod egress_intervals;
 pub mod flow_rate;
+pub mod frame_file;
 pub mod histogram;
 pub mod hit_statistics;
 pub mod stats;

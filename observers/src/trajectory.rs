@@ -1,30 +1,34 @@
 //! Trajectories in extended XYZ (OVITO, ASE), frame by frame.
 
-use std::fs::File;
-use std::io::{Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 
 use discflow_core::engine::{RunPlan, StepInfo};
 use discflow_core::{
     Error, FieldError, Observer, PluginInfo, PluginKind, Result, Trigger, World, inventory,
-    serde_json, xyz,
+    serde_json,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::frame_file::{Captured, Format, FrameFile};
+
 /// Writes every particle's position, velocity, diameter, counters and
-/// state to `<out>/<folder>/<replica>.xyz`: a frame when the measurement
-/// window starts, one each time its trigger fires (`every`: model time,
-/// cycles in Monte Carlo, time units in MD; without it, no periodic frames)
-/// and, with `final = true`, after the last step. The file is
-/// `<replica>.xyz.part` until the replica finishes. A frame can start
-/// another scenario (`[placement] type = "FromFile"`).
+/// state to `<out>/<folder>/<replica>.xyz` (extended XYZ, for OVITO and
+/// ASE) or, with `format = "gsd"`, `<replica>.gsd` (GSD in the HOOMD
+/// schema, for freud, OVITO, MDAnalysis and gsd-python; chunks in
+/// [`discflow_core::gsd`]): a frame when the measurement window starts,
+/// one each time its trigger fires (`every`: model time, cycles in Monte
+/// Carlo, time units in MD; without it, no periodic frames) and, with
+/// `final = true`, after the last step. The file is `<replica>.xyz.part`
+/// (`.gsd.part`) until the replica finishes; a killed run resumes it from
+/// its checkpoint. A frame of either format can start another scenario
+/// (`[placement] type = "FromFile"`).
 ///
 /// ```toml
 /// [[observers]]
 /// type = "Trajectory"
 /// every = 1000          # optional: no periodic frames without it
 /// final = true          # optional, default false
+/// format = "gsd"        # optional: "xyz" (default) or "gsd"
 /// folder = "trajectories"   # optional
 /// ```
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -33,11 +37,18 @@ pub struct Trajectory {
     /// Also write the state after the last step.
     #[serde(default, rename = "final")]
     pub final_frame: bool,
+    /// The file format.
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub format: Format,
     /// Folder inside the output folder.
     #[serde(default = "default_folder")]
     pub folder: String,
     #[serde(skip)]
     run: Run,
+}
+
+fn is_default(f: &Format) -> bool {
+    *f == Format::Xyz
 }
 
 fn default_folder() -> String {
@@ -52,10 +63,10 @@ struct Run {
     /// The name of the file relative to the output folder.
     relative: String,
     step_time: f64,
-    file: Option<Arc<File>>,
+    file: Option<FrameFile>,
     /// The first frame, written when the first step is observed (so that a
     /// restored replica can drop it).
-    pending: Option<String>,
+    pending: Option<Captured>,
     progress: Progress,
     error: Option<String>,
 }
@@ -63,6 +74,7 @@ struct Run {
 /// What a checkpoint keeps: how much of the file is valid.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 struct Progress {
+    /// The file's size when the checkpoint was taken.
     bytes: u64,
     frames: u64,
     last_step: Option<u64>,
@@ -75,7 +87,7 @@ struct Saved {
     #[serde(flatten)]
     progress: Progress,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    first: Option<String>,
+    first: Option<Captured>,
 }
 
 /// What [`Trajectory`] wrote.
@@ -96,7 +108,7 @@ fn part(path: &Path) -> PathBuf {
 }
 
 impl Trajectory {
-    fn write(&mut self, text: &str, step: u64) {
+    fn write(&mut self, frame: Option<Captured>, step: u64) {
         if self.run.error.is_some() {
             return;
         }
@@ -104,14 +116,10 @@ impl Trajectory {
             let Some(path) = self.run.path.clone() else {
                 return;
             };
-            let opened = path
-                .parent()
-                .map_or(Ok(()), std::fs::create_dir_all)
-                .and_then(|_| File::create(part(&path)));
-            match opened {
-                Ok(f) => self.run.file = Some(Arc::new(f)),
+            match FrameFile::create(self.format, &part(&path)) {
+                Ok(f) => self.run.file = Some(f),
                 Err(e) => {
-                    self.run.error = Some(format!("{}: {e}", part(&path).display()));
+                    self.run.error = Some(e);
                     return;
                 }
             }
@@ -119,28 +127,40 @@ impl Trajectory {
         if let Some(pending) = self.run.pending.take() {
             self.append(&pending, 0);
         }
-        if !text.is_empty() {
-            self.append(text, step);
+        if let Some(frame) = frame {
+            self.append(&frame, step);
         }
     }
 
-    fn append(&mut self, text: &str, step: u64) {
+    fn append(&mut self, frame: &Captured, step: u64) {
         let Some(file) = &self.run.file else { return };
-        match (&**file).write_all(text.as_bytes()) {
+        match file.append(frame) {
             Ok(()) => {
                 let p = &mut self.run.progress;
-                p.bytes += text.len() as u64;
                 p.frames += 1;
                 p.last_step = Some(step);
             }
-            Err(e) => self.run.error = Some(format!("writing the trajectory: {e}")),
+            Err(e) => self.run.error = Some(e),
         }
     }
 
-    fn frame(world: &World, step: u64, step_time: f64) -> String {
-        let mut s = String::new();
-        xyz::write_frame(&mut s, world, step, step as f64 * step_time);
-        s
+    fn frame(&self, world: &World, step: u64) -> Captured {
+        self.format
+            .capture(world, step, step as f64 * self.run.step_time)
+    }
+
+    /// Puts the file on disk and records its size.
+    fn sync(&mut self) -> Result<()> {
+        let (Some(file), Some(path)) = (&self.run.file, &self.run.path) else {
+            return Ok(());
+        };
+        let partial = part(path);
+        file.sync()
+            .and_then(|()| {
+                std::fs::metadata(&partial).map_err(|e| format!("{}: {e}", partial.display()))
+            })
+            .map(|m| self.run.progress.bytes = m.len())
+            .map_err(|e| fail(format!("observer Trajectory: {e}")))
     }
 }
 
@@ -170,8 +190,9 @@ impl Observer for Trajectory {
     }
 
     fn set_output(&mut self, dir: &Path, replica: &str) {
-        self.run.relative = format!("{}/{replica}.xyz", self.folder);
-        self.run.path = Some(dir.join(&self.folder).join(format!("{replica}.xyz")));
+        let name = format!("{replica}.{}", self.format.extension());
+        self.run.relative = format!("{}/{name}", self.folder);
+        self.run.path = Some(dir.join(&self.folder).join(name));
     }
 
     fn setup(&mut self, world: &World, plan: &RunPlan) -> Result<()> {
@@ -185,7 +206,7 @@ impl Observer for Trajectory {
         self.run.file = None;
         self.run.progress = Progress::default();
         self.run.error = None;
-        self.run.pending = Some(Self::frame(world, 0, plan.step_time));
+        self.run.pending = Some(self.frame(world, 0));
         Ok(())
     }
 
@@ -194,24 +215,21 @@ impl Observer for Trajectory {
     }
 
     fn observe(&mut self, world: &World, info: &StepInfo) {
-        let text = Self::frame(world, info.step, self.run.step_time);
-        self.write(&text, info.step);
+        let frame = self.frame(world, info.step);
+        self.write(Some(frame), info.step);
     }
 
     fn finish(&mut self, world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         let last = plan.measure;
-        if self.final_frame && self.run.progress.last_step != Some(last) {
-            let text = Self::frame(world, last, plan.step_time);
-            self.write(&text, last);
-        } else {
-            self.write("", 0);
-        }
+        let frame = (self.final_frame && self.run.progress.last_step != Some(last))
+            .then(|| self.frame(world, last));
+        self.write(frame, last);
         if let Some(e) = self.run.error.take() {
             return Err(fail(format!("observer Trajectory: {e}")));
         }
-        if let (Some(path), Some(file)) = (&self.run.path, self.run.file.take()) {
-            file.sync_all()
-                .and_then(|_| std::fs::rename(part(path), path))
+        self.sync()?;
+        if let (Some(path), Some(_)) = (&self.run.path, self.run.file.take()) {
+            std::fs::rename(part(path), path)
                 .map_err(|e| fail(format!("observer Trajectory: {}: {e}", path.display())))?;
         }
         serde_json::to_value(TrajectoryResult {
@@ -223,10 +241,6 @@ impl Observer for Trajectory {
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
-        if let Some(file) = &self.run.file {
-            file.sync_data()
-                .map_err(|e| fail(format!("observer Trajectory: {e}")))?;
-        }
         let saved = match &self.run.pending {
             // nothing on disk yet: the restored run writes the first frame,
             // which is the state at the start of the window, not at the restart
@@ -234,10 +248,14 @@ impl Observer for Trajectory {
                 progress: Progress::default(),
                 first: Some(first.clone()),
             },
-            None => Saved {
-                progress: self.run.progress,
-                first: None,
-            },
+            None => {
+                let mut synced = self.clone();
+                synced.sync()?;
+                Saved {
+                    progress: synced.run.progress,
+                    first: None,
+                }
+            }
         };
         discflow_core::checkpoint::save_state(&saved)
     }
@@ -255,29 +273,9 @@ impl Observer for Trajectory {
         let Some(path) = self.run.path.clone() else {
             return Ok(());
         };
-        let partial = part(&path);
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .open(&partial)
-            .map_err(|e| {
-                fail(format!(
-                    "observer Trajectory: cannot continue {}: {e}",
-                    partial.display()
-                ))
-            })?;
-        let len = file.metadata().map(|m| m.len()).unwrap_or(0);
-        if len < p.bytes {
-            return Err(fail(format!(
-                "observer Trajectory: {} holds {len} bytes, the checkpoint expects {}",
-                partial.display(),
-                p.bytes
-            )));
-        }
-        // frames written after the checkpoint are written again
-        file.set_len(p.bytes)
-            .and_then(|_| (&file).seek(SeekFrom::End(0)).map(|_| ()))
-            .map_err(|e| fail(format!("observer Trajectory: {}: {e}", partial.display())))?;
-        self.run.file = Some(Arc::new(file));
+        let file = FrameFile::resume(self.format, &part(&path), p.frames, p.bytes)
+            .map_err(|e| fail(format!("observer Trajectory: {e}")))?;
+        self.run.file = Some(file);
         self.run.pending = None;
         self.run.progress = p;
         Ok(())
@@ -288,7 +286,7 @@ inventory::submit! {
     PluginInfo {
         kind: PluginKind::Observer,
         name: "Trajectory",
-        summary: "positions, velocities, diameters and counters in extended XYZ (OVITO): at the start, every `every` model time, and at the end with final = true",
-        example: "type = \"Trajectory\"\nfinal = true   # optional: also the state after the last step\nfolder = \"trajectories\"   # optional",
+        summary: "positions, velocities, diameters and counters in extended XYZ or GSD (OVITO, freud): at the start, every `every` model time, and at the end with final = true",
+        example: "type = \"Trajectory\"\nfinal = true   # optional: also the state after the last step\nformat = \"xyz\"   # optional: or \"gsd\" (HOOMD schema)\nfolder = \"trajectories\"   # optional",
     }
 }
