@@ -1,6 +1,8 @@
 //! The `discflow` command as a user runs it: exit codes, exact messages,
 //! output files, determinism across thread counts.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -70,8 +72,8 @@ fn summary_is_byte_identical_with_one_and_two_threads() {
     let read = |t: &str, f: &str| std::fs::read(dir.path().join(t).join(f)).unwrap();
     assert_eq!(read("1", "summary.json"), read("2", "summary.json"));
     assert_eq!(
-        read("1", "replicas/p0000-r0001.json"),
-        read("2", "replicas/p0000-r0001.json")
+        common::outside_provenance(&read("1", "replicas/p0000-r0001.json")),
+        common::outside_provenance(&read("2", "replicas/p0000-r0001.json"))
     );
     assert_eq!(read("1", "scenario.toml"), read("2", "scenario.toml"));
 }
@@ -301,8 +303,7 @@ fn results_and_version_carry_their_provenance() {
         started.len() == 20 && started.ends_with('Z') && started <= finished,
         "{run}"
     );
-    // every replica file names the build, not the run (its bytes stay the
-    // same for the same inputs)
+    // every replica file says the same of the replica, within the run's times
     let replica = json("replicas/p0000-r0000.json")["provenance"].clone();
     let keys: Vec<&str> = replica
         .as_object()
@@ -310,8 +311,23 @@ fn results_and_version_carry_their_provenance() {
         .keys()
         .map(|k| k.as_str())
         .collect();
-    assert_eq!(keys, ["commit", "discflow", "kernel", "rustc"]);
-    assert_eq!(replica["commit"], run["commit"]);
+    assert_eq!(
+        keys,
+        [
+            "commit", "discflow", "finished", "host", "kernel", "rustc", "started", "threads"
+        ]
+    );
+    for k in ["commit", "discflow", "kernel", "rustc", "host", "threads"] {
+        assert_eq!(replica[k], run[k], "{k}");
+    }
+    let (r0, r1) = (
+        replica["started"].as_str().unwrap(),
+        replica["finished"].as_str().unwrap(),
+    );
+    assert!(
+        started.as_str() <= r0 && r0 <= r1 && r1 <= finished.as_str(),
+        "{replica}"
+    );
     // the provenance is not part of the scenario's identity: the folder
     // resumes (here: is complete) under a run recorded differently
     let mut record = json("run.json");

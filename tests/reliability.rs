@@ -5,6 +5,8 @@
 //! in the middle of a replica or of a sweep, run the same command again,
 //! and compare every result file byte for byte with an uninterrupted run.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -123,8 +125,8 @@ fn assert_same_results(a: &Path, b: &Path) {
     for (x, y) in ra.iter().zip(&rb) {
         assert_eq!(x.file_name(), y.file_name());
         assert_eq!(
-            std::fs::read(x).unwrap(),
-            std::fs::read(y).unwrap(),
+            common::outside_provenance(&std::fs::read(x).unwrap()),
+            common::outside_provenance(&std::fs::read(y).unwrap()),
             "{} differs",
             x.display()
         );

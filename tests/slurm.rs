@@ -4,6 +4,8 @@
 //! skipped; with `DISCFLOW_REQUIRE_SLURM=1` (set by `.ci/run` once the
 //! cluster is up) it fails instead, so CI never skips it silently.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
@@ -189,7 +191,12 @@ fn a_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
     for entry in std::fs::read_dir(single.join("replicas")).unwrap() {
         let p = entry.unwrap().path();
         let q = out.join("replicas").join(p.file_name().unwrap());
-        assert_eq!(std::fs::read(&p).unwrap(), std::fs::read(&q).unwrap());
+        assert_eq!(
+            common::outside_provenance(&std::fs::read(&p).unwrap()),
+            common::outside_provenance(&std::fs::read(&q).unwrap()),
+            "{} differs between the SLURM run and one machine",
+            p.display()
+        );
     }
 
     // a submission SLURM rejects: its own message

@@ -6,6 +6,8 @@
 //! files next to the snapshots) and accept it with
 //! `INSTA_UPDATE=always cargo test --release --test snapshots`.
 
+mod common;
+
 use discflow::scenarios::{ProgressMode, RunOptions, Study, runner};
 
 /// Runs `scenarios/<file>` on two threads into a temporary folder.
@@ -40,18 +42,11 @@ fn summary_of(file: &str) -> String {
     run_files(file).0
 }
 
-/// A replica file up to its provenance (the build that ran it: a new
-/// commit each time), which is its last field.
-fn without_provenance(replica: &str) -> String {
-    let cut = replica
-        .find(",\n  \"provenance\": {")
-        .expect("a replica file names the build that ran it");
-    format!("{}\n}}\n", &replica[..cut])
-}
-
 #[test]
 fn small_hopper_replica_file() {
-    insta::assert_snapshot!(without_provenance(&run_files("small-hopper.toml").1));
+    insta::assert_snapshot!(common::outside_provenance(
+        run_files("small-hopper.toml").1.as_bytes()
+    ));
 }
 
 #[test]

@@ -1,5 +1,7 @@
 //! Sweeps, shards and merge, figures, as a user runs them.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -101,6 +103,15 @@ fn shards_merged_are_byte_identical_to_one_run() {
             assert_eq!(
                 a, b,
                 "run.json differs between the single run and the merged shards"
+            );
+            continue;
+        }
+        if f.starts_with("replicas/") {
+            // the copies of the shards' files, from other runs
+            assert_eq!(
+                common::outside_provenance(&a),
+                common::outside_provenance(&b),
+                "{f} differs between the single run and the merged shards"
             );
             continue;
         }

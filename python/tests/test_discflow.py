@@ -55,8 +55,19 @@ def run_record(path: Path) -> dict:
     return record
 
 
+BUILD = ("discflow", "commit", "rustc", "kernel")
+
+
+def outside_provenance(replica: Path) -> str:
+    """A replica file's text up to its provenance, its last field."""
+    text = replica.read_text()
+    cut = text.index(',\n  "provenance": {')
+    return text[:cut] + "\n}\n"
+
+
 def same_tree(a: Path, b: Path) -> None:
-    """Every file under a and b, byte for byte (run.json outside its provenance)."""
+    """Every file under a and b, byte for byte (run.json and the replica
+    files outside their provenance: when, where and on how many threads)."""
     files_a = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
     files_b = sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file())
     assert files_a == files_b
@@ -64,17 +75,23 @@ def same_tree(a: Path, b: Path) -> None:
     build = [
         json.loads(next((x / "replicas").glob("*.json")).read_text())["provenance"] for x in (a, b)
     ]
-    assert build[0] == build[1], (
+    assert {k: build[0][k] for k in BUILD} == {k: build[1][k] for k in BUILD}, (
         "the CLI binary and the Python extension come from different builds: "
         "rebuild both (cargo build --release; pip install ./python)"
     )
-    differ = [
+    replicas = [f for f in files_a if f.parts[0] == "replicas"]
+    assert replicas
+    differ = [str(f) for f in replicas if outside_provenance(a / f) != outside_provenance(b / f)]
+    differ += [
         str(f)
         for f in files_a
-        if f.name != "run.json" and not filecmp.cmp(a / f, b / f, shallow=False)
+        if f.name != "run.json"
+        and f.parts[0] != "replicas"
+        and not filecmp.cmp(a / f, b / f, shallow=False)
     ]
     assert differ == []
     assert build[0]["rustc"].startswith("rustc ")
+    assert build[0]["started"] <= build[0]["finished"]
 
 
 def interrupted(script: str) -> tuple[str, str]:
@@ -357,7 +374,7 @@ def test_a_python_move_rule_runs_reproducibly_without_overlaps(tmp_path):
     one = scenario.run(out=tmp_path / "one", threads=1, progress=False)
     two = scenario.run(out=tmp_path / "two", threads=2, progress=False)
     for f in sorted((tmp_path / "one" / "replicas").glob("*.json")):
-        assert f.read_bytes() == (tmp_path / "two" / "replicas" / f.name).read_bytes()
+        assert outside_provenance(f) == outside_provenance(tmp_path / "two" / "replicas" / f.name)
     assert one.summary["points"] == two.summary["points"]
 
 

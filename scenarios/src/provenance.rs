@@ -1,11 +1,9 @@
-//! Where a result comes from: the build that made it (in every replica
-//! file and `run.json`) and the run (in `run.json`). Never part of the
-//! scenario hash, so resuming and merging do not depend on it.
-//!
-//! A replica file carries only what is the same for every run of the same
-//! build on the same kind of processor, so that the same inputs still give
-//! the same bytes; the thread count, the host and the times, which change
-//! from run to run, are in `run.json`.
+//! Where a result comes from: the build that made it, the thread count,
+//! the host and the times, in `run.json` (for the run) and as the last
+//! field of every replica file (for the replica: on a cluster each may run
+//! on another node). Never part of the scenario hash, so resuming and
+//! merging do not depend on it; the same inputs give the same bytes outside
+//! this block, which is what the tests compare.
 
 use serde::{Deserialize, Serialize};
 
@@ -59,10 +57,13 @@ pub struct RunProvenance {
     #[serde(flatten)]
     pub build: Build,
     /// Worker threads.
+    #[serde(default)]
     pub threads: usize,
     /// Host name, or `unknown`.
+    #[serde(default)]
     pub host: String,
     /// Start, `YYYY-MM-DDThh:mm:ssZ`.
+    #[serde(default)]
     pub started: String,
     /// End, once the run finished.
     pub finished: Option<String>,

@@ -8,6 +8,7 @@ use discflow_core::rng::{self, streams};
 use discflow_core::{FieldError, Particles, Scheduled, World};
 
 use crate::load::LoadedScenario;
+use crate::provenance::RunProvenance;
 use crate::results::ReplicaResult;
 
 /// The particles of a scenario, identities shuffled by `rng`: group `k`'s
@@ -119,6 +120,7 @@ pub fn run_with(
     seed: u64,
     ctl: ReplicaControl<'_>,
 ) -> discflow_core::Result<ReplicaResult> {
+    let mut provenance = RunProvenance::start(rayon::current_num_threads());
     let mut engine = engine(loaded, seed)?;
     if let Some(dir) = ctl.output {
         let name = format!("{stem}-r{replica:04}");
@@ -150,6 +152,9 @@ pub fn run_with(
         longest_gap: outcome.longest_gap,
         stopped_early: outcome.stopped_early,
         observers: outcome.observers.into_iter().collect(),
-        provenance: Some(crate::provenance::Build::current()),
+        provenance: Some({
+            provenance.finished = Some(crate::provenance::utc_now());
+            provenance
+        }),
     })
 }

@@ -48,9 +48,11 @@ pub struct ReplicaResult {
     /// Each observer's result, keyed by type name (`Name_2` for a second
     /// observer of the same type: [`discflow_core::observer::keys`]).
     pub observers: serde_json::Map<String, serde_json::Value>,
-    /// The build that ran it (absent in files of older versions).
+    /// The build that ran it, the threads of its pool, the host, and when
+    /// it started (or, resumed from a checkpoint, restarted) and finished;
+    /// absent in files of older versions.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub provenance: Option<crate::provenance::Build>,
+    pub provenance: Option<crate::provenance::RunProvenance>,
 }
 
 /// A replica's line in the summary.
