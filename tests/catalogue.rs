@@ -3,7 +3,7 @@
 
 use discflow::core::registry::{PluginKind, plugins};
 use discflow::core::{
-    AcceptanceRule, Boundary, ContactLaw, Exit, Model, MoveProposal, Observer, Placement,
+    AcceptanceRule, Analysis, Boundary, ContactLaw, Exit, Model, MoveProposal, Observer, Placement,
     Reinjection,
 };
 use hopper_extras as _;
@@ -22,6 +22,7 @@ fn name_of(kind: PluginKind, example: &str) -> Result<&'static str, toml::de::Er
         PluginKind::Reinjection => toml::from_str::<Box<dyn Reinjection>>(example)?.typetag_name(),
         PluginKind::Placement => toml::from_str::<Box<dyn Placement>>(example)?.typetag_name(),
         PluginKind::Observer => toml::from_str::<Box<dyn Observer>>(example)?.typetag_name(),
+        PluginKind::Analysis => toml::from_str::<Box<dyn Analysis>>(example)?.typetag_name(),
     })
 }
 

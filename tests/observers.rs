@@ -106,3 +106,64 @@ fn figures_count_time_in_the_model_s_steps() {
     let flow = std::fs::read_to_string(out.path().join("flow.svg")).unwrap();
     assert!(flow.contains("per time unit"), "J is per unit of MD time");
 }
+
+#[test]
+fn a_beverloo_study_fits_its_sweep_and_draws_the_fit() {
+    // the Tetris study on a short hopper with short windows: both analyses
+    // of the file (β fixed and free) fit the six widths
+    let sets = [
+        "particles.0.count=300",
+        "boundaries.0.height=30",
+        "run.warmup=200",
+        "run.measure=2000",
+        "run.replicas=2",
+    ];
+    let out = run("studies/beverloo-tetris.toml", &sets);
+    let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let points = summary["points"].as_array().unwrap();
+    for (key, beta_free) in [("BeverlooFit", false), ("BeverlooFit_2", true)] {
+        let a = &summary["analyses"][key];
+        assert_eq!(a["x"], "boundaries.0.orifice", "{a}");
+        let fits = a["fits"].as_array().unwrap();
+        assert_eq!(fits.len(), 1, "one curve: only the width is swept");
+        let f = &fits[0];
+        // every point flowed, and each enters the fit with its own numbers
+        let widths: Vec<f64> = points
+            .iter()
+            .map(|p| p["params"]["boundaries.0.orifice"].as_f64().unwrap())
+            .collect();
+        assert_eq!(f["w"], serde_json::json!(widths));
+        for (p, j) in points.iter().zip(f["J"].as_array().unwrap()) {
+            assert_eq!(&p["flow_rate"]["mean"], j);
+        }
+        assert_eq!(f["dof"], 6 - if beta_free { 3 } else { 2 });
+        assert!(f["C"].as_f64().unwrap() > 0.0, "{f}");
+        assert!(f["k_stderr"].as_f64().unwrap() > 0.0, "{f}");
+        assert_eq!(f["beta_stderr"].is_null(), !beta_free, "{f}");
+        // the model line ends on the data's largest width at the law's value
+        let (cw, cj) = (
+            f["curve_w"].as_array().unwrap(),
+            f["curve_J"].as_array().unwrap(),
+        );
+        let (c, k, beta) = (
+            f["C"].as_f64().unwrap(),
+            f["k"].as_f64().unwrap(),
+            f["beta"].as_f64().unwrap(),
+        );
+        let last = cw.last().unwrap().as_f64().unwrap();
+        assert_eq!(last, 12.0);
+        let want = c * (last - k).powf(beta);
+        assert!((cj.last().unwrap().as_f64().unwrap() - want).abs() < 1e-12 * want);
+    }
+    for f in [
+        "beverloo.png",
+        "beverloo.svg",
+        "beverloo_2.png",
+        "beverloo_2.svg",
+    ] {
+        assert!(out.path().join(f).exists(), "{f}");
+    }
+    let svg = std::fs::read_to_string(out.path().join("beverloo.svg")).unwrap();
+    assert!(svg.contains("J (per cycle)") && svg.contains("orifice width w"));
+}

@@ -25,6 +25,7 @@
 //! tables observers give.
 
 pub mod acceptance;
+pub mod analysis;
 pub mod boundary;
 pub mod checkpoint;
 pub mod contact;
@@ -53,6 +54,7 @@ pub mod world;
 pub mod xyz;
 
 pub use acceptance::AcceptanceRule;
+pub use analysis::{Analysis, FitFigure};
 pub use boundary::{Boundary, Container};
 pub use checkpoint::{Checkpoint, RunState};
 pub use contact::ContactLaw;

@@ -36,11 +36,13 @@ pub enum PluginKind {
     Placement,
     /// `[[observers]]`.
     Observer,
+    /// `[[analyses]]` (a study's).
+    Analysis,
 }
 
 impl PluginKind {
     /// Every kind, in the order a scenario file uses them.
-    pub const ALL: [PluginKind; 9] = [
+    pub const ALL: [PluginKind; 10] = [
         PluginKind::Placement,
         PluginKind::Boundary,
         PluginKind::Model,
@@ -50,6 +52,7 @@ impl PluginKind {
         PluginKind::Exit,
         PluginKind::Reinjection,
         PluginKind::Observer,
+        PluginKind::Analysis,
     ];
 
     /// Where this kind goes in a scenario file.
@@ -64,6 +67,7 @@ impl PluginKind {
             PluginKind::Reinjection => "[reinjection]",
             PluginKind::Placement => "[placement]",
             PluginKind::Observer => "[[observers]]",
+            PluginKind::Analysis => "[[analyses]]",
         }
     }
 }

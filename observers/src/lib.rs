@@ -7,10 +7,14 @@
 //!   the steady state;
 //! - [`EgressIntervals`]: time lapses between egress events and their CCDF;
 //! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF;
+//! - [`BeverlooFit`] (a study analysis): Beverloo's law fitted to the flow
+//!   rate against the orifice width;
 //! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
 //!   start another run.
 
+pub mod beverloo_fit;
 pub mod egress_intervals;
+pub mod fit;
 pub mod flow_rate;
 pub mod frame_file;
 pub mod histogram;
@@ -18,6 +22,7 @@ pub mod hit_statistics;
 pub mod stats;
 pub mod trajectory;
 
+pub use beverloo_fit::BeverlooFit;
 pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
 pub use histogram::{Ccdf, Histogram};

@@ -81,7 +81,7 @@ pub fn load_file(path: &Path, overrides: &[Override]) -> Result<LoadedScenario, 
 
 /// Top-level tables that describe a study (several systems) rather than
 /// one system; see [`crate::study`].
-pub const STUDY_TABLES: [&str; 4] = ["sweep", "normalize", "companions", "plot"];
+pub const STUDY_TABLES: [&str; 5] = ["sweep", "normalize", "companions", "plot", "analyses"];
 
 /// Parses scenario text and applies the overrides: the document, and the
 /// source map for messages.

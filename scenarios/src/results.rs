@@ -193,6 +193,11 @@ pub struct Summary {
     /// The normalisation references (`J_o`), with `[normalize]`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub references: Vec<RunSummary>,
+    /// Each `[[analyses]]` entry's result by key (the type name, `Name_2`
+    /// for a second of the same type), or `{"error": ...}` when it could
+    /// not compute.
+    #[serde(default, skip_serializing_if = "serde_json::Map::is_empty")]
+    pub analyses: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Results of a study's tasks, by task.
@@ -244,7 +249,7 @@ pub fn summarise(study: &Study, results: &Results) -> Summary {
         .iter()
         .map(|&run| summarise_set(&study.runs[run], run, results))
         .collect();
-    let points = study
+    let points: Vec<PointSummary> = study
         .points
         .iter()
         .map(|p| {
@@ -282,13 +287,36 @@ pub fn summarise(study: &Study, results: &Results) -> Summary {
             }
         })
         .collect();
+    let analyses = analyse(study, &points);
     Summary {
         scenario: study.name.clone(),
         time_unit: study.runs[0].loaded.model_info().time_unit.to_string(),
         sweep: study.sweep.iter().map(|s| s.0.clone()).collect(),
         points,
         references,
+        analyses,
     }
+}
+
+/// Every `[[analyses]]` entry's result from the points' summaries.
+fn analyse(study: &Study, points: &[PointSummary]) -> serde_json::Map<String, serde_json::Value> {
+    let values: Vec<serde_json::Value> = points
+        .iter()
+        .map(|p| serde_json::to_value(p).unwrap_or_default())
+        .collect();
+    let swept: Vec<String> = study.sweep.iter().map(|s| s.0.clone()).collect();
+    let keys = observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
+    study
+        .analyses
+        .iter()
+        .zip(keys)
+        .map(|(a, key)| {
+            let result = a
+                .analyse(&values, &swept)
+                .unwrap_or_else(|e| serde_json::json!({ "error": e }));
+            (key, result)
+        })
+        .collect()
 }
 
 /// Where a replica is written inside an output folder.

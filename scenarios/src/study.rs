@@ -22,6 +22,9 @@
 //! x_label = "H/d"
 //! curves = "model.proposal.alpha"
 //! curve_label = "α"
+//!
+//! [[analyses]]                             # optional: computed from every point's summary
+//! type = "BeverlooFit"                     # J = C (w - k d)^β against the swept width
 //! ```
 //!
 //! Every run set (a point, a point's companion, a reference) is a complete
@@ -181,6 +184,8 @@ pub struct Study {
     pub companions: Vec<Companion>,
     /// `[plot]`.
     pub plot: PlotSpec,
+    /// `[[analyses]]`, in file order.
+    pub analyses: Vec<Box<dyn discflow_core::Analysis>>,
     /// Every run set: each point followed by its companions, then the references.
     pub runs: Vec<RunSet>,
     /// The sweep points.
@@ -284,6 +289,7 @@ struct Meta {
     normalize: Option<Normalize>,
     companions: Vec<Companion>,
     plot: PlotSpec,
+    analyses: Vec<Box<dyn discflow_core::Analysis>>,
 }
 
 impl Meta {
@@ -301,7 +307,13 @@ impl Meta {
             normalize: typed(tables.get("normalize"), "normalize", at)?,
             companions: typed(tables.get("companions"), "companions", at)?.unwrap_or_default(),
             plot: typed(tables.get("plot"), "plot", at)?.unwrap_or_default(),
+            analyses: typed(tables.get("analyses"), "analyses", at)?.unwrap_or_default(),
         };
+        let swept: Vec<String> = meta.sweep.iter().map(|s| s.0.clone()).collect();
+        for (k, a) in meta.analyses.iter().enumerate() {
+            a.validate(&swept)
+                .map_err(|e| at(&format!("analyses.{k}.{}", e.field), e.message))?;
+        }
         check_meta(
             &meta.sweep,
             &meta.normalize,
@@ -531,6 +543,7 @@ impl<'a> Builder<'a> {
             normalize: meta.normalize.clone(),
             companions: meta.companions.clone(),
             plot: meta.plot.clone(),
+            analyses: meta.analyses.clone(),
             runs: self.runs,
             points: self.points,
             references,
@@ -547,7 +560,8 @@ fn typed<T: serde::de::DeserializeOwned>(
     serde_path_to_error::deserialize(v.clone())
         .map(Some)
         .map_err(|e| {
-            let path = e.path().to_string();
+            // serde_path_to_error writes `[0].type`; scenario paths are `0.type`
+            let path = e.path().to_string().replace(['[', ']'], "");
             let field = if path == "." || path.is_empty() {
                 table.to_string()
             } else {
@@ -586,7 +600,8 @@ fn parse_sweep(
         if STUDY_TABLES.contains(&path.split('.').next().unwrap_or("")) {
             return Err(at(
                 &field,
-                "a sweep cannot change the sweep, normalize, companions or plot tables".into(),
+                "a sweep cannot change the sweep, normalize, companions, plot or analyses tables"
+                    .into(),
             ));
         }
         out.push((path.clone(), list.clone()));

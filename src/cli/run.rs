@@ -109,8 +109,25 @@ fn show(m: &MeanErr, digits: usize) -> String {
     }
 }
 
-/// Prints a study's results: one line for a single system, a table for a sweep.
+/// Prints a study's results: one line for a single system, a table for a
+/// sweep, then what its analyses say.
 pub(super) fn print_summary(study: &Study, summary: &Summary) {
+    print_points(study, summary);
+    let keys = discflow_core::observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
+    for (a, key) in study.analyses.iter().zip(keys) {
+        let Some(result) = summary.analyses.get(&key) else {
+            continue;
+        };
+        if let Some(e) = result.get("error").and_then(|e| e.as_str()) {
+            eprintln!("warning: analysis {key}: {e}");
+        }
+        for line in a.describe(result) {
+            println!("{key}: {line}");
+        }
+    }
+}
+
+fn print_points(study: &Study, summary: &Summary) {
     let unit = &summary.time_unit;
     if study.is_single() {
         let p = &summary.points[0];

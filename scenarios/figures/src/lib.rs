@@ -13,6 +13,7 @@
 //! The scenario crate writes results and tables and knows nothing of
 //! drawing; the command line passes [`draw`] to the runner.
 
+mod analysed;
 mod canvas;
 mod curves;
 mod flow;
@@ -51,6 +52,17 @@ pub fn draw(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>
             files.extend(observed::draw(
                 study, summary, &curves, &declared, &info, out,
             )?);
+        }
+    }
+    let keys = discflow_core::observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
+    for (a, key) in study.analyses.iter().zip(keys) {
+        let Some(result) = summary.analyses.get(&key) else {
+            continue;
+        };
+        let suffix = key.strip_prefix(a.typetag_name()).unwrap_or("");
+        for spec in a.figures() {
+            let stem = format!("{}{suffix}", spec.stem);
+            files.extend(analysed::draw(summary, result, &spec, &stem, &info, out)?);
         }
     }
     Ok(files)

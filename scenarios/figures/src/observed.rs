@@ -17,13 +17,15 @@ use crate::canvas::{DrawResult, FONT, Figure, both, colour, padded};
 use crate::curves::Curve;
 
 /// One drawn series.
-struct Series {
-    label: String,
-    colour: RGBColor,
-    points: Vec<(f64, f64)>,
+pub(crate) struct Series {
+    pub label: String,
+    pub colour: RGBColor,
+    pub points: Vec<(f64, f64)>,
     /// `(x, low, high)` error bars.
-    errors: Vec<(f64, f64, f64)>,
-    markers: bool,
+    pub errors: Vec<(f64, f64, f64)>,
+    pub markers: bool,
+    /// Whether a line joins the points.
+    pub joined: bool,
 }
 
 /// A figure an observer declared, and where its data are.
@@ -92,7 +94,7 @@ pub(crate) fn draw(
     Ok(files)
 }
 
-fn titled(scenario: &str, title: &str, curve: &str) -> String {
+pub(crate) fn titled(scenario: &str, title: &str, curve: &str) -> String {
     if curve.is_empty() {
         format!("{scenario}: {title}")
     } else {
@@ -101,7 +103,7 @@ fn titled(scenario: &str, title: &str, curve: &str) -> String {
 }
 
 /// The numbers of a JSON array (or one number).
-fn numbers(v: &serde_json::Value) -> Vec<f64> {
+pub(crate) fn numbers(v: &serde_json::Value) -> Vec<f64> {
     match v {
         serde_json::Value::Array(items) => items.iter().filter_map(|x| x.as_f64()).collect(),
         other => other.as_f64().into_iter().collect(),
@@ -147,6 +149,7 @@ fn lines(
                 points,
                 errors: Vec::new(),
                 markers: false,
+                joined: true,
             })
         })
         .collect()
@@ -171,6 +174,7 @@ fn points(
                 points: Vec::new(),
                 errors: Vec::new(),
                 markers: true,
+                joined: true,
             };
             for (xv, i) in &curve.points {
                 let Some(result) = summary.points[*i].observers.get(key) else {
@@ -193,11 +197,11 @@ fn points(
 }
 
 /// A chart of series on axes of any scales.
-struct Chart<'a> {
-    title: &'a str,
-    x: (&'a str, Scale),
-    y: (&'a str, Scale),
-    series: &'a [Series],
+pub(crate) struct Chart<'a> {
+    pub title: &'a str,
+    pub x: (&'a str, Scale),
+    pub y: (&'a str, Scale),
+    pub series: &'a [Series],
 }
 
 /// The range an axis shows: a padded one when linear, a factor 1.5 wider
@@ -273,8 +277,13 @@ impl Chart<'_> {
         mesh.draw().map_err(|e| e.to_string())?;
         for s in self.series {
             let c = s.colour;
+            let line = if s.joined {
+                s.points.clone()
+            } else {
+                Vec::new()
+            };
             let anno = chart
-                .draw_series(LineSeries::new(s.points.clone(), c.stroke_width(2)))
+                .draw_series(LineSeries::new(line, c.stroke_width(2)))
                 .map_err(|e| e.to_string())?;
             if !s.label.is_empty() {
                 anno.label(s.label.clone()).legend(move |(x, y)| {
