@@ -167,3 +167,104 @@ fn a_beverloo_study_fits_its_sweep_and_draws_the_fit() {
     let svg = std::fs::read_to_string(out.path().join("beverloo.svg")).unwrap();
     assert!(svg.contains("J (per cycle)") && svg.contains("orifice width w"));
 }
+
+#[test]
+fn clogging_follows_avalanches_and_clogs_and_counts_every_disc_once() {
+    // a narrow hopper without obstacle: the Tetris flow clogs and unclogs
+    // by itself many times in a window
+    let sets = [
+        "boundaries=[{type=\"Hopper\", height=30.0, angle=0.3, orifice=2.5}]",
+        "run.clog_time=inf",
+        "run.measure=20000",
+        "run.replicas=2",
+        "observers=[{type=\"FlowRate\"}, {type=\"Clogging\", clog_time=200.0}]",
+    ];
+    let out = run("snapshot/small-hopper.toml", &sets);
+    let mut egress = 0;
+    let mut clogs = 0;
+    for r in 0..2 {
+        let path = out.path().join(format!("replicas/p0000-r{r:04}.json"));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let c = &v["observers"]["Clogging"];
+        // every disc that left is in exactly one avalanche
+        let sizes: u64 = c["avalanches"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_u64().unwrap())
+            .sum();
+        assert_eq!(
+            sizes + c["open_avalanche"].as_u64().unwrap(),
+            v["egress"].as_u64().unwrap()
+        );
+        assert_eq!(c["egress"], v["egress"]);
+        // a clog per finished avalanche; ended clogs one fewer unless the
+        // window ends in a clog
+        let n = c["clogs"].as_u64().unwrap();
+        assert_eq!(c["avalanches"].as_array().unwrap().len() as u64, n);
+        assert_eq!(c["times_to_clog"].as_array().unwrap().len() as u64, n);
+        let ended = c["clog_durations"].as_array().unwrap().len() as u64;
+        assert_eq!(ended + u64::from(c["open_clog"].is_number()), n);
+        assert_eq!(c["open_time"].is_number(), !c["open_clog"].is_number());
+        for d in c["clog_durations"].as_array().unwrap() {
+            assert!(
+                d.as_f64().unwrap() > 200.0,
+                "a clog lasts longer than clog_time"
+            );
+        }
+        egress += v["egress"].as_u64().unwrap();
+        clogs += n;
+    }
+    assert!(clogs >= 10, "{clogs} clogs");
+    let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let c = &summary["points"][0]["observers"]["Clogging"];
+    assert_eq!(
+        (c["clogs"].as_u64(), c["egress"].as_u64()),
+        (Some(clogs), Some(egress))
+    );
+    assert_eq!(
+        c["clog_probability"]["mean"].as_f64(),
+        Some(clogs as f64 / egress as f64)
+    );
+    // the survival curve falls from 1, inside its band
+    let s = &c["time_to_clog"];
+    let values: Vec<f64> = s["s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(values[0], 1.0);
+    assert!(values.windows(2).all(|w| w[1] <= w[0]));
+    for k in 0..values.len() {
+        let (lo, hi) = (
+            s["lower"][k].as_f64().unwrap(),
+            s["upper"][k].as_f64().unwrap(),
+        );
+        assert!(lo <= values[k] && values[k] <= hi, "{k}");
+    }
+    assert_eq!(s["events"].as_u64(), Some(clogs));
+    for f in ["ccdf-avalanches.csv", "survival-clog.csv"] {
+        assert!(out.path().join(f).exists(), "{f}");
+    }
+}
+
+#[test]
+fn clogging_refuses_a_run_that_drops_its_clogged_replicas() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/snapshot/small-hopper.toml");
+    let set = Override::parse("observers=[{type=\"Clogging\", clog_time=200.0}]").unwrap();
+    let study = Study::load_file(&path, &[set]).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        ..RunOptions::new(out.path())
+    };
+    let err = runner::run(&study, &opts).unwrap_err().to_string();
+    assert!(
+        err.contains("observer Clogging combines every replica, so the run must keep the clogged ones: set run.clog_time = inf"),
+        "{err}"
+    );
+}

@@ -255,7 +255,9 @@ fn trajectories_killed_after_a_checkpoint_keep_the_frames_it_counted_and_go_on()
         "run.checkpoint=5000",
         "--set",
         "observers=[{type=\"FlowRate\"}, {type=\"Trajectory\", every=1000}, \
-         {type=\"Trajectory\", every=1000, format=\"gsd\"}]",
+         {type=\"Trajectory\", every=1000, format=\"gsd\"}, {type=\"Clogging\", clog_time=30.0}]",
+        "--set",
+        "run.clog_time=inf",
         "--replicas",
         "1",
     ]
@@ -294,6 +296,12 @@ fn trajectories_killed_after_a_checkpoint_keep_the_frames_it_counted_and_go_on()
         gsd_frames(&killed.join("trajectories/p0000-r0000.gsd")).len(),
         61
     );
+    // the Clogging observer's watch continued across the kill (the replica
+    // files are equal above), with clogs to continue
+    let replica = std::fs::read_to_string(killed.join("replicas/p0000-r0000.json")).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&replica).unwrap();
+    let clogs = &v["observers"]["Clogging"];
+    assert!(clogs["clogs"].as_u64().unwrap() > 0, "{clogs}");
 }
 
 #[test]

@@ -7,12 +7,15 @@
 //!   the steady state;
 //! - [`EgressIntervals`]: time lapses between egress events and their CCDF;
 //! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF;
+//! - [`Clogging`]: avalanches between clogs, the time to clog as a survival
+//!   curve, clog durations;
 //! - [`BeverlooFit`] (a study analysis): Beverloo's law fitted to the flow
 //!   rate against the orifice width;
 //! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
 //!   start another run.
 
 pub mod beverloo_fit;
+pub mod clogging;
 pub mod egress_intervals;
 pub mod fit;
 pub mod flow_rate;
@@ -20,9 +23,11 @@ pub mod frame_file;
 pub mod histogram;
 pub mod hit_statistics;
 pub mod stats;
+pub mod survival;
 pub mod trajectory;
 
 pub use beverloo_fit::BeverlooFit;
+pub use clogging::{ClogReplica, ClogSummary, Clogging};
 pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
 pub use histogram::{Ccdf, Histogram};

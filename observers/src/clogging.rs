@@ -1,0 +1,457 @@
+//! Clogs as a process: avalanches between clogs, the time to clog as a
+//! survival curve, and how long clogs last.
+
+use discflow_core::engine::{RunPlan, StepInfo};
+use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
+use discflow_core::{
+    Error, Event, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory,
+    serde_json,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::egress_intervals::to_json;
+use crate::histogram::{Ccdf, Histogram};
+use crate::stats::mean_stderr;
+use crate::survival::Survival;
+
+/// Follows the flow through clogs: the system is **clogged** once no disc
+/// has left for more than `clog_time` (model time: cycles in Monte Carlo,
+/// time units in MD) and unclogs at the next egress — by itself (the
+/// Tetris model's moves can break an arch), or after a perturbation. It
+/// records, per replica:
+///
+/// - the **avalanches**: the discs that leave between two clogs (the
+///   first from the start of the window; the one still flowing at the end
+///   is incomplete and counted apart);
+/// - the **time to clog** of each avalanche, from its first egress (the
+///   window's start for the first) to its last; the flow still going at the
+///   end is a censored time, kept for the survival curve, not dropped;
+/// - the **duration** of each clog, from the last egress before it to the
+///   first after (one lasting to the end is censored).
+///
+/// Combined over a point's replicas: the avalanche sizes' histogram and
+/// complementary distribution `P(S >= s)`, their mean with its standard
+/// error, the clogging probability per escaping disc (clogs / discs that
+/// left), the Kaplan–Meier survival of the time to clog with its 95% band,
+/// and the clogs' mean duration. Figures: `ccdf-avalanches` (log-linear, a
+/// line per point), `survival-clog` (a line per point) and
+/// `avalanche-mean` (against the swept parameter); tables
+/// `ccdf-avalanches.csv` and `survival-clog.csv` (with the band).
+///
+/// It needs every replica in the combination, so the run must not discard
+/// the clogged ones: set `run.clog_time = inf`. It watches every step (do
+/// not set `every`).
+///
+/// ```toml
+/// [[observers]]
+/// type = "Clogging"
+/// clog_time = 2000.0    # model time without egress that makes a clog
+/// ```
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Clogging {
+    /// Model time without egress that makes a clog.
+    pub clog_time: f64,
+    #[serde(skip)]
+    run: Watch,
+}
+
+/// One replica's watch over the flow, in steps.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct Watch {
+    /// `clog_time` in steps, and a step's model time.
+    threshold: u64,
+    step_time: f64,
+    /// Where the current avalanche started.
+    flow_start: u64,
+    /// The last egress of the current avalanche, if it has one.
+    last_egress: Option<u64>,
+    /// Discs out in the current avalanche.
+    size: u64,
+    /// The start of the current clog, while clogged.
+    clogged_since: Option<u64>,
+    /// Finished avalanches, their times to clog (steps), finished clogs'
+    /// durations (steps).
+    avalanches: Vec<u64>,
+    times_to_clog: Vec<u64>,
+    durations: Vec<u64>,
+    egress: u64,
+}
+
+/// What [`Clogging`] measured in one replica, times in model time.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClogReplica {
+    /// Clogs seen.
+    pub clogs: u64,
+    /// Discs that left.
+    pub egress: u64,
+    /// Sizes of the finished avalanches.
+    pub avalanches: Vec<u64>,
+    /// Discs out in the avalanche still flowing at the end (0 if clogged).
+    pub open_avalanche: u64,
+    /// Time to clog of each finished avalanche.
+    pub times_to_clog: Vec<f64>,
+    /// How long the flow still going at the end had lasted (censored).
+    pub open_time: Option<f64>,
+    /// Durations of the clogs that ended.
+    pub clog_durations: Vec<f64>,
+    /// How long the clog still going at the end had lasted (censored).
+    pub open_clog: Option<f64>,
+}
+
+/// A mean and its standard error, over `count` values.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Mean {
+    /// Values.
+    pub count: u64,
+    /// Their mean.
+    pub mean: Option<f64>,
+    /// Its standard error.
+    pub stderr: Option<f64>,
+}
+
+impl Mean {
+    fn of(values: &[f64]) -> Mean {
+        let (mean, stderr) = mean_stderr(values);
+        Mean {
+            count: values.len() as u64,
+            mean,
+            stderr,
+        }
+    }
+}
+
+/// Avalanche sizes combined.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Avalanches {
+    /// Mean size and its standard error.
+    #[serde(flatten)]
+    pub mean: Mean,
+    /// Counts of each size.
+    pub histogram: Histogram,
+    /// `P(S >= s)`: `x` is s.
+    pub ccdf: Ccdf,
+}
+
+/// [`Clogging`] combined over a point's replicas.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ClogSummary {
+    /// Replicas combined.
+    pub replicas: u64,
+    /// Clogs in all.
+    pub clogs: u64,
+    /// Discs that left in all.
+    pub egress: u64,
+    /// Clogs per escaping disc, with its binomial standard error.
+    pub clog_probability: Mean,
+    /// The finished avalanches.
+    pub avalanche: Avalanches,
+    /// Kaplan–Meier survival of the time to clog.
+    pub time_to_clog: Survival,
+    /// Durations of the clogs that ended (`count`), and how many were
+    /// still going at the end.
+    pub clog_duration: Mean,
+    /// Clogs still going when their window ended.
+    pub open_clogs: u64,
+}
+
+impl Watch {
+    /// After step `step` (and its egress events): a clog once more than
+    /// `threshold` steps passed without egress.
+    fn after(&mut self, step: u64) {
+        if self.clogged_since.is_some() {
+            return;
+        }
+        let quiet_from = self.last_egress.unwrap_or(self.flow_start);
+        if step - quiet_from > self.threshold {
+            self.clogged_since = Some(quiet_from);
+            self.times_to_clog.push(quiet_from - self.flow_start);
+            self.avalanches.push(self.size);
+            self.size = 0;
+            self.last_egress = None;
+        }
+    }
+
+    fn result(&self, end: u64) -> ClogReplica {
+        let t = |steps: u64| steps as f64 * self.step_time;
+        let times = |v: &[u64]| v.iter().map(|&s| t(s)).collect();
+        ClogReplica {
+            clogs: self.times_to_clog.len() as u64,
+            egress: self.egress,
+            avalanches: self.avalanches.clone(),
+            open_avalanche: if self.clogged_since.is_some() {
+                0
+            } else {
+                self.size
+            },
+            times_to_clog: times(&self.times_to_clog),
+            open_time: self
+                .clogged_since
+                .is_none()
+                .then(|| t(end - self.flow_start)),
+            clog_durations: times(&self.durations),
+            open_clog: self.clogged_since.map(|c| t(end - c)),
+        }
+    }
+}
+
+fn fail(message: String) -> Error {
+    Error::Run { step: 0, message }
+}
+
+#[typetag::serde]
+impl Observer for Clogging {
+    fn validate(&self) -> Result<(), FieldError> {
+        if !(self.clog_time.is_finite() && self.clog_time > 0.0) {
+            return Err(FieldError::new(
+                "clog_time",
+                format!(
+                    "expected a positive, finite model time, got {}",
+                    self.clog_time
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn setup(&mut self, _world: &World, plan: &RunPlan) -> Result<()> {
+        if plan.clog_steps.is_some() {
+            return Err(fail(
+                "observer Clogging combines every replica, so the run must keep the clogged ones: set run.clog_time = inf".into(),
+            ));
+        }
+        let steps = (self.clog_time / plan.step_time).round();
+        self.run = Watch {
+            threshold: (steps as u64).max(1),
+            step_time: plan.step_time,
+            ..Watch::default()
+        };
+        Ok(())
+    }
+
+    fn on_event(&mut self, event: &Event, info: &StepInfo) {
+        if !matches!(event, Event::Egress { .. }) {
+            return;
+        }
+        let w = &mut self.run;
+        w.egress += 1;
+        if let Some(since) = w.clogged_since.take() {
+            // the clog ends: a new avalanche starts with this disc
+            w.durations.push(info.step - since);
+            w.flow_start = info.step;
+            w.size = 0;
+        }
+        w.size += 1;
+        w.last_egress = Some(info.step);
+    }
+
+    fn observe(&mut self, _world: &World, info: &StepInfo) {
+        self.run.after(info.step);
+    }
+
+    fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
+        to_json(self.run.result(plan.measure), plan)
+    }
+
+    fn save_state(&self) -> Result<serde_json::Value> {
+        discflow_core::checkpoint::save_state(&self.run)
+    }
+
+    fn restore_state(&mut self, state: serde_json::Value) -> Result<()> {
+        self.run = discflow_core::checkpoint::load_state("observer Clogging", state)?;
+        Ok(())
+    }
+
+    fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
+        let parsed: Vec<ClogReplica> = results
+            .iter()
+            .filter_map(|v| serde_json::from_value(v.clone()).ok())
+            .collect();
+        serde_json::to_value(summarise(&parsed)).ok()
+    }
+
+    fn figures(&self) -> Vec<FigureSpec> {
+        vec![
+            FigureSpec {
+                stem: "ccdf-avalanches".into(),
+                title: "avalanche sizes P(S >= s)".into(),
+                x: Axis::linear("s (discs)"),
+                y: Axis::log("P(S >= s)"),
+                plot: Plot::Lines {
+                    x: "/avalanche/ccdf/x".into(),
+                    y: "/avalanche/ccdf/p".into(),
+                },
+            },
+            FigureSpec {
+                stem: "survival-clog".into(),
+                title: "time to clog, Kaplan-Meier".into(),
+                x: Axis::linear("t ({time}s)"),
+                y: Axis::linear("P(no clog by t)"),
+                plot: Plot::Lines {
+                    x: "/time_to_clog/t".into(),
+                    y: "/time_to_clog/s".into(),
+                },
+            },
+            FigureSpec {
+                stem: "avalanche-mean".into(),
+                title: "mean avalanche size".into(),
+                x: Axis::linear(""),
+                y: Axis::linear("<S> (discs)"),
+                plot: Plot::Points {
+                    y: "/avalanche/mean".into(),
+                    error: Some("/avalanche/stderr".into()),
+                },
+            },
+        ]
+    }
+
+    fn tables(&self) -> Vec<TableSpec> {
+        vec![
+            TableSpec {
+                stem: "ccdf-avalanches".into(),
+                columns: vec![
+                    ("s".into(), "/avalanche/ccdf/x".into()),
+                    ("p".into(), "/avalanche/ccdf/p".into()),
+                ],
+            },
+            TableSpec {
+                stem: "survival-clog".into(),
+                columns: vec![
+                    ("t".into(), "/time_to_clog/t".into()),
+                    ("S".into(), "/time_to_clog/s".into()),
+                    ("lower".into(), "/time_to_clog/lower".into()),
+                    ("upper".into(), "/time_to_clog/upper".into()),
+                ],
+            },
+        ]
+    }
+}
+
+/// Every replica's clogs together.
+pub fn summarise(replicas: &[ClogReplica]) -> ClogSummary {
+    let sizes: Vec<u64> = replicas
+        .iter()
+        .flat_map(|r| r.avalanches.iter().copied())
+        .collect();
+    let ended: Vec<f64> = replicas
+        .iter()
+        .flat_map(|r| r.times_to_clog.iter().copied())
+        .collect();
+    let open: Vec<f64> = replicas.iter().filter_map(|r| r.open_time).collect();
+    let durations: Vec<f64> = replicas
+        .iter()
+        .flat_map(|r| r.clog_durations.iter().copied())
+        .collect();
+    let (clogs, egress) = replicas
+        .iter()
+        .fold((0, 0), |(c, e), r| (c + r.clogs, e + r.egress));
+    let p = (egress > 0).then(|| clogs as f64 / egress as f64);
+    let histogram = Histogram::from_samples(&sizes);
+    ClogSummary {
+        replicas: replicas.len() as u64,
+        clogs,
+        egress,
+        clog_probability: Mean {
+            count: egress,
+            mean: p,
+            stderr: p.map(|p| (p * (1.0 - p) / egress as f64).sqrt()),
+        },
+        avalanche: Avalanches {
+            mean: Mean::of(&sizes.iter().map(|&s| s as f64).collect::<Vec<_>>()),
+            ccdf: histogram.ccdf(),
+            histogram,
+        },
+        time_to_clog: Survival::kaplan_meier(&ended, &open),
+        clog_duration: Mean::of(&durations),
+        open_clogs: replicas.iter().filter(|r| r.open_clog.is_some()).count() as u64,
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Observer,
+        name: "Clogging",
+        summary: "clogs as a process: avalanche sizes and their CCDF, the clogging probability per disc, the time to clog (Kaplan-Meier, censored runs kept) and clog durations",
+        example: "type = \"Clogging\"\nclog_time = 2000.0   # model time without egress that makes a clog",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use discflow_core::DVec2;
+
+    /// Runs the observer over `steps` steps with egress at the given steps.
+    fn watch(egress: &[u64], steps: u64, threshold: u64) -> ClogReplica {
+        let mut c = Clogging {
+            clog_time: threshold as f64,
+            run: Watch {
+                threshold,
+                step_time: 1.0,
+                ..Watch::default()
+            },
+        };
+        for step in 1..=steps {
+            let info = StepInfo {
+                phase: discflow_core::Phase::Measure,
+                step,
+                time: step as f64,
+            };
+            for _ in egress.iter().filter(|&&s| s == step) {
+                let e = Event::Egress {
+                    particle: 0,
+                    position: DVec2::ZERO,
+                };
+                c.on_event(&e, &info);
+            }
+            c.run.after(step);
+        }
+        c.run.result(steps)
+    }
+
+    #[test]
+    fn avalanches_clogs_and_censoring_of_a_hand_made_egress_sequence() {
+        // threshold 10: egress at 2, 3, 3, 5 then quiet until 30 (a clog
+        // from 5, seen at 16), flow again at 30, 31, 40, then quiet to the
+        // end at 60: a second clog from 40, still going at the end
+        let r = watch(&[2, 3, 3, 5, 30, 31, 40], 60, 10);
+        assert_eq!(r.avalanches, [4, 3]);
+        assert_eq!(r.times_to_clog, [5.0, 10.0]); // 0 -> 5, 30 -> 40
+        assert_eq!(r.clog_durations, [25.0]); // 5 -> 30
+        assert_eq!(r.open_clog, Some(20.0)); // 40 -> 60
+        assert_eq!(
+            (r.open_time, r.open_avalanche, r.clogs, r.egress),
+            (None, 0, 2, 7)
+        );
+        // a run that never clogs: one censored time, its discs apart
+        let r = watch(&[4, 9, 14, 19], 25, 10);
+        assert!(r.avalanches.is_empty() && r.times_to_clog.is_empty());
+        assert_eq!((r.open_time, r.open_avalanche), (Some(25.0), 4));
+        // a stretch of exactly the threshold is not a clog
+        // (10 quiet steps, 6 to 15, as the engine's clog_time counts them)
+        assert_eq!(watch(&[5, 16], 20, 10).clogs, 0);
+        assert_eq!(watch(&[5, 17], 20, 10).clogs, 1);
+    }
+
+    #[test]
+    fn replicas_combine_into_distributions_and_a_survival_curve() {
+        let a = watch(&[2, 3, 3, 5, 30, 31, 40], 60, 10);
+        let b = watch(&[4, 9, 14, 19], 25, 10);
+        let s = summarise(&[a, b]);
+        assert_eq!((s.replicas, s.clogs, s.egress, s.open_clogs), (2, 2, 11, 1));
+        assert_eq!(s.avalanche.mean.mean, Some(3.5));
+        assert_eq!(s.avalanche.ccdf.x, [3, 4]);
+        assert_eq!(s.clog_probability.mean, Some(2.0 / 11.0));
+        // times to clog 5, 10 and one censored at 25
+        assert_eq!(s.time_to_clog.t, [0.0, 5.0, 10.0]);
+        let want = [1.0, 2.0 / 3.0, 1.0 / 3.0];
+        assert!(
+            s.time_to_clog
+                .s
+                .iter()
+                .zip(want)
+                .all(|(a, b)| (a - b).abs() < 1e-15)
+        );
+        assert_eq!(s.clog_duration.mean, Some(25.0));
+    }
+}
