@@ -23,6 +23,9 @@ fn name_of(kind: PluginKind, example: &str) -> Result<&'static str, toml::de::Er
         PluginKind::Placement => toml::from_str::<Box<dyn Placement>>(example)?.typetag_name(),
         PluginKind::Observer => toml::from_str::<Box<dyn Observer>>(example)?.typetag_name(),
         PluginKind::Analysis => toml::from_str::<Box<dyn Analysis>>(example)?.typetag_name(),
+        PluginKind::Perturbation => {
+            toml::from_str::<Box<dyn discflow::core::Perturbation>>(example)?.typetag_name()
+        }
     })
 }
 

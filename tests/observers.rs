@@ -268,3 +268,86 @@ fn clogging_refuses_a_run_that_drops_its_clogged_replicas() {
         "{err}"
     );
 }
+
+/// Runs `scenarios/<file>` with `extra` overrides and invariant checks
+/// every `check` steps (no overlaps between hard discs, none in a wall, N
+/// conserved); the replica files.
+fn run_checked(file: &str, extra: &[&str], check: u64) -> Vec<serde_json::Value> {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
+    let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        check_every: Some(check),
+        ..RunOptions::new(out.path())
+    };
+    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let mut files: Vec<_> = std::fs::read_dir(out.path().join("replicas"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    files
+        .iter()
+        .map(|f| serde_json::from_str(&std::fs::read_to_string(f).unwrap()).unwrap())
+        .collect()
+}
+
+#[test]
+fn a_shake_breaks_monte_carlo_clogs_and_keeps_the_discs_apart() {
+    // the paper hopper narrowed to 3 diameters clogs, and its clogs mostly
+    // hold; shaking the discs near the orifice after 1500 quiet cycles
+    // breaks them, with the invariants checked every 500 cycles
+    let base = [
+        "sweep={\"boundaries.0.orifice\"=[3.0]}",
+        "run.warmup=2000",
+        "run.measure=30000",
+        "run.replicas=2",
+    ];
+    let mut with = base.to_vec();
+    with.push("unclog={after=1500.0, perturbation={type=\"Shake\", radius=6.0}}");
+    let shaken = run_checked("studies/clogging-tetris.toml", &with, 500);
+    let mut ended = 0;
+    for v in &shaken {
+        let c = &v["observers"]["Clogging"];
+        let unclogs = v["unclogs"].as_u64().unwrap_or(0);
+        // a perturbation at most every 1500 quiet cycles
+        assert!(unclogs <= 30000 / 1500, "{unclogs}");
+        ended += c["clog_durations"].as_array().unwrap().len();
+        if unclogs > 0 {
+            assert!(c["clogs"].as_u64().unwrap() > 0, "{c}");
+        }
+    }
+    assert!(ended > 0, "some clog ended: {shaken:?}");
+}
+
+#[test]
+fn a_kick_breaks_md_clogs() {
+    // soft discs through an orifice of 1.8 diameters: the clogs hold until
+    // the discs near the orifice are kicked upwards
+    let sets = [
+        "particles.0.count=400",
+        "boundaries=[{type=\"Hopper\", height=40.0, angle=0.4325, orifice=1.8, guard=inf}]",
+        "model.dt=0.01",
+        "model.gravity=1e-3",
+        "run.warmup=200",
+        "run.measure=3000",
+        "run.replicas=1",
+        "run.clog_time=inf",
+        "unclog={after=50.0, max=6, perturbation={type=\"Kick\", speed=0.05, radius=4.0}}",
+        "observers=[{type=\"FlowRate\"}, {type=\"Clogging\", clog_time=40.0}]",
+    ];
+    let files = run_checked("bench/md-hopper.toml", &sets, 1000);
+    let v = &files[0];
+    let c = &v["observers"]["Clogging"];
+    assert_eq!(v["unclogs"], 6, "{v}");
+    assert_eq!(v["stopped_early"], true, "max ends the window");
+    assert!(v["steps"].as_u64().unwrap() < 300_000);
+    assert!(
+        !c["clog_durations"].as_array().unwrap().is_empty(),
+        "a kicked clog ended: {c}"
+    );
+}

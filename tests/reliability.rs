@@ -258,6 +258,8 @@ fn trajectories_killed_after_a_checkpoint_keep_the_frames_it_counted_and_go_on()
          {type=\"Trajectory\", every=1000, format=\"gsd\"}, {type=\"Clogging\", clog_time=30.0}]",
         "--set",
         "run.clog_time=inf",
+        "--set",
+        "unclog={after=40.0, perturbation={type=\"Shake\", cycles=5, radius=5.0}}",
         "--replicas",
         "1",
     ]
@@ -296,12 +298,13 @@ fn trajectories_killed_after_a_checkpoint_keep_the_frames_it_counted_and_go_on()
         gsd_frames(&killed.join("trajectories/p0000-r0000.gsd")).len(),
         61
     );
-    // the Clogging observer's watch continued across the kill (the replica
-    // files are equal above), with clogs to continue
+    // the Clogging observer's watch and the perturbations' schedule
+    // continued across the kill (the replica files are equal above)
     let replica = std::fs::read_to_string(killed.join("replicas/p0000-r0000.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&replica).unwrap();
     let clogs = &v["observers"]["Clogging"];
     assert!(clogs["clogs"].as_u64().unwrap() > 0, "{clogs}");
+    assert!(v["unclogs"].as_u64().unwrap() > 0, "and perturbations: {v}");
 }
 
 #[test]

@@ -33,6 +33,16 @@ pub struct RunState {
     pub last_egress: u64,
     /// The longest stretch without egress so far.
     pub longest_gap: u64,
+    /// Perturbations run so far (`[unclog]`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unclogs: u64,
+    /// The measured step of the last one (0: none yet).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub last_unclog: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Default for RunState {
@@ -43,6 +53,8 @@ impl Default for RunState {
             egress: 0,
             last_egress: 0,
             longest_gap: 0,
+            unclogs: 0,
+            last_unclog: 0,
         }
     }
 }

@@ -20,6 +20,8 @@ use crate::error::{Error, Result};
 use crate::event::Events;
 use crate::invariants::{self, Expectations};
 use crate::observer::{self, Observer, Scheduled};
+use crate::perturbation::Perturbation;
+use crate::recycler::Recycler;
 use crate::rng::SimRng;
 use crate::world::World;
 
@@ -57,6 +59,11 @@ pub struct RunPlan {
     pub clog_steps: Option<u64>,
     /// Stop the run as soon as it is known to be clogged.
     pub stop_when_clogged: bool,
+    /// `[unclog]`: more than this many measured steps without egress (or
+    /// since the last perturbation) run the engine's perturbation.
+    pub unclog_steps: Option<u64>,
+    /// `[unclog] max`: end the window after this many perturbations.
+    pub max_unclogs: Option<u64>,
 }
 
 /// What a finished run measured.
@@ -73,8 +80,11 @@ pub struct RunOutcome {
     pub longest_gap: u64,
     /// Whether `longest_gap` exceeds the clog threshold.
     pub clogged: bool,
-    /// Whether the run stopped before the end of the window (clogged).
+    /// Whether the run stopped before the end of the window (clogged, or
+    /// `[unclog] max` reached).
     pub stopped_early: bool,
+    /// Perturbations run (`[unclog]`).
+    pub unclogs: u64,
     /// Each observer's result, in scenario order, keyed as
     /// [`observer::keys`] says (its type name, `Name_2` for a second one).
     pub observers: Vec<(String, serde_json::Value)>,
@@ -157,6 +167,8 @@ pub struct Engine {
     ready: bool,
     state: RunState,
     count: usize,
+    /// `[unclog]`: the perturbation, and the exit it must respect.
+    unclog: Option<(Box<dyn Perturbation>, Recycler)>,
 }
 
 impl Engine {
@@ -177,7 +189,15 @@ impl Engine {
             ready: false,
             state: RunState::default(),
             count,
+            unclog: None,
         }
+    }
+
+    /// The engine with a perturbation that breaks clogs (`[unclog]`; when
+    /// it runs is the plan's `unclog_steps`), respecting `recycler`'s exit.
+    pub fn with_unclog(mut self, perturbation: Box<dyn Perturbation>, recycler: Recycler) -> Self {
+        self.unclog = Some((perturbation, recycler));
+        self
     }
 
     fn setup(&mut self) -> Result<()> {
@@ -453,6 +473,7 @@ impl Engine {
                     o.observer.observe(&self.world, &info);
                 }
             }
+            stopped_early |= self.unclog_if_clogged(plan, steps)?;
             if stopped_early {
                 ticker.tick();
                 ticker.flush(plan.measure - steps);
@@ -462,6 +483,23 @@ impl Engine {
         }
         ticker.flush(0);
         Ok(false)
+    }
+
+    /// Runs the perturbation after `steps` when the flow has stopped for
+    /// more than `plan.unclog_steps`; whether `plan.max_unclogs` is reached.
+    fn unclog_if_clogged(&mut self, plan: &RunPlan, steps: u64) -> Result<bool> {
+        let (Some(after), Some((perturbation, recycler))) = (plan.unclog_steps, &mut self.unclog)
+        else {
+            return Ok(false);
+        };
+        let st = &mut self.state;
+        if steps - st.last_egress.max(st.last_unclog) <= after {
+            return Ok(false);
+        }
+        perturbation.perturb(&mut self.world, &mut self.rng, recycler)?;
+        st.unclogs += 1;
+        st.last_unclog = steps;
+        Ok(plan.max_unclogs.is_some_and(|m| st.unclogs >= m))
     }
 
     /// The counts and the observers' results of a finished window.
@@ -483,6 +521,7 @@ impl Engine {
             longest_gap,
             clogged,
             stopped_early,
+            unclogs: st.unclogs,
             observers: results,
         })
     }
@@ -577,6 +616,8 @@ mod tests {
             step_time: 1.0,
             clog_steps: Some(clog),
             stop_when_clogged: stop,
+            unclog_steps: None,
+            max_unclogs: None,
         };
         engine.run(&plan, &mut |_| {}, None).unwrap()
     }
@@ -600,6 +641,8 @@ mod tests {
             step_time: 1.0,
             clog_steps: None,
             stop_when_clogged: false,
+            unclog_steps: None,
+            max_unclogs: None,
         };
         let o = e.run(&plan, &mut |_| {}, None).unwrap();
         let keys: Vec<&str> = o.observers.iter().map(|(k, _)| k.as_str()).collect();
@@ -614,6 +657,58 @@ mod tests {
         for (_, r) in &o.observers {
             assert_eq!(r["events"], 2, "events are delivered whatever the trigger");
         }
+    }
+
+    /// Counts its calls.
+    #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+    struct Poke {
+        #[serde(skip)]
+        calls: std::sync::Arc<std::sync::Mutex<Vec<u64>>>,
+    }
+
+    #[typetag::serde]
+    impl Perturbation for Poke {
+        fn perturb(&mut self, _w: &mut World, _r: &mut SimRng, _e: &Recycler) -> Result<()> {
+            let mut calls = self.calls.lock().unwrap();
+            let n = calls.len() as u64;
+            calls.push(n);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn unclogging_perturbs_after_each_quiet_stretch_and_stops_at_max() {
+        // egress at measured steps 10 and 50 (run steps 20, 60); after = 15:
+        // perturbations after measured steps 26, 42 (no egress), then 66,
+        // 82, 98 in a window of 100
+        let poke = Poke::default();
+        let calls = poke.calls.clone();
+        let mut plan = RunPlan {
+            warmup: 10,
+            measure: 100,
+            step_time: 1.0,
+            clog_steps: None,
+            stop_when_clogged: false,
+            unclog_steps: Some(15),
+            max_unclogs: None,
+        };
+        let mut e =
+            engine(vec![20, 60], Vec::new()).with_unclog(Box::new(poke), Recycler::closed());
+        let o = e.run(&plan, &mut |_| {}, None).unwrap();
+        assert_eq!(
+            (o.unclogs, o.steps, o.egress, o.stopped_early),
+            (5, 100, 2, false)
+        );
+        assert_eq!(calls.lock().unwrap().len(), 5);
+        assert_eq!(e.state.last_unclog, 98);
+        // at most 2: the window ends after the second, at step 42
+        plan.max_unclogs = Some(2);
+        let poke = Poke::default();
+        let mut e =
+            engine(vec![20, 60], Vec::new()).with_unclog(Box::new(poke), Recycler::closed());
+        let o = e.run(&plan, &mut |_| {}, None).unwrap();
+        assert_eq!((o.unclogs, o.steps, o.stopped_early), (2, 42, true));
+        assert_eq!(o.egress, 1);
     }
 
     #[test]

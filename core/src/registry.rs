@@ -36,13 +36,15 @@ pub enum PluginKind {
     Placement,
     /// `[[observers]]`.
     Observer,
+    /// `[unclog] perturbation = {...}`.
+    Perturbation,
     /// `[[analyses]]` (a study's).
     Analysis,
 }
 
 impl PluginKind {
     /// Every kind, in the order a scenario file uses them.
-    pub const ALL: [PluginKind; 10] = [
+    pub const ALL: [PluginKind; 11] = [
         PluginKind::Placement,
         PluginKind::Boundary,
         PluginKind::Model,
@@ -52,6 +54,7 @@ impl PluginKind {
         PluginKind::Exit,
         PluginKind::Reinjection,
         PluginKind::Observer,
+        PluginKind::Perturbation,
         PluginKind::Analysis,
     ];
 
@@ -67,6 +70,7 @@ impl PluginKind {
             PluginKind::Reinjection => "[reinjection]",
             PluginKind::Placement => "[placement]",
             PluginKind::Observer => "[[observers]]",
+            PluginKind::Perturbation => "[unclog] perturbation",
             PluginKind::Analysis => "[[analyses]]",
         }
     }

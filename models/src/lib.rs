@@ -20,15 +20,18 @@ pub mod from_file;
 pub mod gaussian_tetris;
 pub mod hard_core;
 mod kernel;
+pub mod kick;
 pub mod lattice;
 pub mod linear_spring_dashpot;
 pub mod molecular_dynamics;
 pub mod monte_carlo;
 pub mod neighbor_list;
 pub mod random_sequential;
+pub mod shake;
 pub mod uniform_disc;
 
 pub use from_file::FromFile;
+pub use kick::Kick;
 pub use lattice::Lattice;
 pub use linear_spring_dashpot::LinearSpringDashpot;
 pub use molecular_dynamics::{MdDynamics, MdKernel, MolecularDynamics};
@@ -41,4 +44,5 @@ pub use monte_carlo::{MonteCarlo, MonteCarloDynamics, MonteCarloKernel};
 /// Re-exported for the kernel registration macros.
 pub use discflow_core::inventory;
 pub use random_sequential::RandomSequential;
+pub use shake::Shake;
 pub use uniform_disc::UniformDisc;

@@ -364,12 +364,18 @@ fn plan(scenario: &Scenario) -> Result<RunPlan, FieldError> {
     } else {
         Some(steps_of(scenario, "run.clog_time", run.clog_time)?)
     };
+    let (unclog_steps, max_unclogs) = match &scenario.unclog {
+        Some(u) => (Some(steps_of(scenario, "unclog.after", u.after)?), u.max),
+        None => (None, None),
+    };
     Ok(RunPlan {
         warmup,
         measure,
         step_time: scenario.model.step_time(),
         clog_steps,
         stop_when_clogged: run.stop_when_clogged,
+        unclog_steps,
+        max_unclogs,
     })
 }
 
@@ -494,6 +500,23 @@ fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
     for (i, o) in s.observers.iter().enumerate() {
         o.validate()
             .map_err(|e| e.within(format!("observers.{i}")))?;
+    }
+    if let Some(u) = &s.unclog {
+        if !(u.after.is_finite() && u.after > 0.0) {
+            return Err(FieldError::new(
+                "unclog.after",
+                format!("expected a positive, finite model time, got {}", u.after),
+            ));
+        }
+        if u.max == Some(0) {
+            return Err(FieldError::new(
+                "unclog.max",
+                "expected at least 1 perturbation",
+            ));
+        }
+        u.perturbation
+            .validate()
+            .map_err(|e| e.within("unclog.perturbation"))?;
     }
     if s.run.replicas == 0 {
         return Err(FieldError::new(

@@ -65,12 +65,16 @@ pub fn engine_for(
             trigger,
         })
         .collect();
-    Ok(Engine::new(
+    let engine = Engine::new(
         world,
         dynamics,
         rng::stream(seed, streams::DYNAMICS),
         observers,
-    ))
+    );
+    Ok(match &loaded.scenario.unclog {
+        Some(u) => engine.with_unclog(u.perturbation.clone(), loaded.recycler.clone()),
+        None => engine,
+    })
 }
 
 /// What the runner asks of one replica besides running it: what it asks of
@@ -151,6 +155,7 @@ pub fn run_with(
         clogged: outcome.clogged,
         longest_gap: outcome.longest_gap,
         stopped_early: outcome.stopped_early,
+        unclogs: outcome.unclogs,
         observers: outcome.observers.into_iter().collect(),
         provenance: Some({
             provenance.finished = Some(crate::provenance::utc_now());

@@ -43,8 +43,12 @@ pub struct ReplicaResult {
     pub clogged: bool,
     /// The longest stretch of measured steps without egress.
     pub longest_gap: u64,
-    /// Whether the replica stopped early because it clogged.
+    /// Whether the replica stopped early: it clogged, or ran `[unclog]
+    /// max` perturbations.
     pub stopped_early: bool,
+    /// Perturbations run (`[unclog]`; absent when none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub unclogs: u64,
     /// Each observer's result, keyed by type name (`Name_2` for a second
     /// observer of the same type: [`discflow_core::observer::keys`]).
     pub observers: serde_json::Map<String, serde_json::Value>,
@@ -394,4 +398,8 @@ mod tests {
             none
         );
     }
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }

@@ -30,11 +30,15 @@
 //! clog_time = 10000            # model time without egress that marks a replica clogged
 //! # checkpoint = 100000        # save the full state every 100000 cycles
 //!
+//! [unclog]                       # optional: break clogs and go on
+//! after = 2000
+//! perturbation = { type = "Shake", cycles = 20 }
+//!
 //! [[observers]]
 //! type = "FlowRate"
 //! ```
 
-use discflow_core::{Boundary, Exit, Model, Observer, Placement, Reinjection};
+use discflow_core::{Boundary, Exit, Model, Observer, Perturbation, Placement, Reinjection};
 use serde::{Deserialize, Serialize};
 
 /// A whole scenario file.
@@ -70,6 +74,9 @@ pub struct Scenario {
     /// Windows, replicas, clogging.
     #[serde(default)]
     pub run: RunSettings,
+    /// Break clogs on purpose and go on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unclog: Option<UnclogSettings>,
     /// Measurements besides the built-in egress count. Each table may also
     /// set `every` (model time between observations), which the loader
     /// takes out before the observer reads its fields.
@@ -115,6 +122,28 @@ pub struct RunSettings {
     /// when interrupted (Ctrl-C).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint: Option<f64>,
+}
+
+/// `[unclog]`: when the flow has stopped for `after` model time, run
+/// `perturbation` and go on; with `max`, end the window after that many.
+///
+/// ```toml
+/// [unclog]
+/// after = 2000.0                                  # model time without egress
+/// max = 50                                        # optional
+/// perturbation = { type = "Shake", cycles = 20 }  # Monte Carlo; MD: type = "Kick"
+/// ```
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UnclogSettings {
+    /// Model time without egress (or since the last perturbation) after
+    /// which the perturbation runs.
+    pub after: f64,
+    /// End the measurement window after this many perturbations.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<u64>,
+    /// What breaks the clog.
+    pub perturbation: Box<dyn Perturbation>,
 }
 
 fn default_warmup() -> f64 {

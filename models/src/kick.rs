@@ -1,0 +1,68 @@
+//! Kicking a clogged MD system: an upward velocity near the orifice.
+
+use discflow_core::{
+    DVec2, FieldError, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler, Result,
+    SimRng, World, inventory,
+};
+use serde::{Deserialize, Serialize};
+
+/// Breaks a molecular-dynamics clog by adding `speed` upwards to the
+/// velocity of every disc within `radius` of `centre` (the hopper's
+/// orifice is at the origin), which lifts the arch off the orifice; the
+/// discs fall back under gravity. Draws no random numbers.
+///
+/// ```toml
+/// [unclog]
+/// after = 200.0
+/// perturbation = { type = "Kick", speed = 0.05, radius = 6.0 }
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Kick {
+    /// Upward speed added, in units of length per unit time.
+    pub speed: f64,
+    /// Discs within this distance of `centre` are kicked.
+    pub radius: f64,
+    /// Where the kicked region is centred.
+    #[serde(default)]
+    pub centre: [f64; 2],
+}
+
+#[typetag::serde]
+impl Perturbation for Kick {
+    fn validate(&self) -> Result<(), FieldError> {
+        discflow_core::error::positive("speed", self.speed)?;
+        discflow_core::error::positive("radius", self.radius)?;
+        if !self.centre.iter().all(|c| c.is_finite()) {
+            return Err(FieldError::new("centre", "expected two finite numbers"));
+        }
+        Ok(())
+    }
+
+    fn perturb(
+        &mut self,
+        world: &mut World,
+        _rng: &mut SimRng,
+        _recycler: &Recycler,
+    ) -> Result<()> {
+        let (centre, reach2) = (DVec2::from(self.centre), self.radius * self.radius);
+        let p = world.particles_mut();
+        for i in 0..p.len() {
+            if p.state[i] == ParticleState::Active
+                && p.position[i].distance_squared(centre) <= reach2
+            {
+                p.velocity[i].y += self.speed;
+            }
+        }
+        Ok(())
+    }
+}
+
+inventory::submit! {
+    PluginInfo {
+        kind: PluginKind::Perturbation,
+        name: "Kick",
+        summary: "breaks an MD clog: adds an upward speed to the discs near the orifice",
+        example: "type = \"Kick\"\nspeed = 0.05\nradius = 6.0\ncentre = [0.0, 0.0]   # optional",
+    }
+}
