@@ -7,6 +7,12 @@ use discflow::scenarios::{Override, ProgressMode, RunOptions, Study, runner};
 /// Runs `scenarios/<file>` with `extra` overrides, figures and all, into a
 /// temporary folder.
 fn run(file: &str, extra: &[&str]) -> tempfile::TempDir {
+    run_with(file, extra, None)
+}
+
+/// [`run`], with invariant checks every `check` steps (no overlaps
+/// between hard discs, none in a wall, N conserved) when given.
+fn run_with(file: &str, extra: &[&str], check: Option<u64>) -> tempfile::TempDir {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(file);
@@ -16,9 +22,10 @@ fn run(file: &str, extra: &[&str]) -> tempfile::TempDir {
     let opts = RunOptions {
         progress: ProgressMode::Quiet,
         figures: Some(discflow::figures::draw),
+        check_every: check,
         ..RunOptions::new(out.path())
     };
-    runner::run(&study, &opts).unwrap();
+    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
     out
 }
 
@@ -213,6 +220,18 @@ fn clogging_follows_avalanches_and_clogs_and_counts_every_disc_once() {
                 "a clog lasts longer than clog_time"
             );
         }
+        // an arch at (nearly) every clog, bridging the orifice of 2.5
+        let arches = c["arches"].as_array().unwrap();
+        assert_eq!(arches.len() as u64 + c["no_arch"].as_u64().unwrap(), n);
+        assert!(
+            arches.len() as u64 * 10 >= n * 8,
+            "{} arches in {n} clogs",
+            arches.len()
+        );
+        for a in arches {
+            assert!(a["discs"].as_array().unwrap().len() >= 3, "{a}");
+            assert!(a["span"].as_f64().unwrap() > 2.5 - 0.1, "{a}");
+        }
         egress += v["egress"].as_u64().unwrap();
         clogs += n;
     }
@@ -269,22 +288,9 @@ fn clogging_refuses_a_run_that_drops_its_clogged_replicas() {
     );
 }
 
-/// Runs `scenarios/<file>` with `extra` overrides and invariant checks
-/// every `check` steps (no overlaps between hard discs, none in a wall, N
-/// conserved); the replica files.
+/// The replica files of [`run_with`] with invariant checks every `check` steps.
 fn run_checked(file: &str, extra: &[&str], check: u64) -> Vec<serde_json::Value> {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios")
-        .join(file);
-    let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
-    let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        progress: ProgressMode::Quiet,
-        check_every: Some(check),
-        ..RunOptions::new(out.path())
-    };
-    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let out = run_with(file, extra, Some(check));
     let mut files: Vec<_> = std::fs::read_dir(out.path().join("replicas"))
         .unwrap()
         .map(|e| e.unwrap().path())

@@ -4,11 +4,12 @@
 use discflow_core::engine::{RunPlan, StepInfo};
 use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
 use discflow_core::{
-    Error, Event, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory,
+    DVec2, Error, Event, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory,
     serde_json,
 };
 use serde::{Deserialize, Serialize};
 
+use crate::arch::{self, Arch, Search};
 use crate::egress_intervals::to_json;
 use crate::histogram::{Ccdf, Histogram};
 use crate::stats::mean_stderr;
@@ -27,13 +28,19 @@ use crate::survival::Survival;
 ///   window's start for the first) to its last; the flow still going at the
 ///   end is a censored time, kept for the survival curve, not dropped;
 /// - the **duration** of each clog, from the last egress before it to the
-///   first after (one lasting to the end is censored).
+///   first after (one lasting to the end is censored);
+/// - the **arch** at each clog ([`crate::arch`]): the chain of fewest discs
+///   in contact (gap below `contact_tolerance`) from a disc touching a wall
+///   left of the orifice to one touching a wall right of it, among the
+///   discs within `arch_height` of the orifice: its discs, span and
+///   largest angle.
 ///
 /// Combined over a point's replicas: the avalanche sizes' histogram and
 /// complementary distribution `P(S >= s)`, their mean with its standard
 /// error, the clogging probability per escaping disc (clogs / discs that
 /// left), the Kaplan–Meier survival of the time to clog with its 95% band,
-/// and the clogs' mean duration. Figures: `ccdf-avalanches` (log-linear, a
+/// the clogs' mean duration, and the arches' sizes (mean, histogram),
+/// spans and largest angles (means; how many exceed 180°). Figures: `ccdf-avalanches` (log-linear, a
 /// line per point), `survival-clog` (a line per point) and
 /// `avalanche-mean` (against the swept parameter); tables
 /// `ccdf-avalanches.csv` and `survival-clog.csv` (with the band).
@@ -45,15 +52,36 @@ use crate::survival::Survival;
 /// ```toml
 /// [[observers]]
 /// type = "Clogging"
-/// clog_time = 2000.0    # model time without egress that makes a clog
+/// clog_time = 2000.0          # model time without egress that makes a clog
+/// orifice = [0.0, 0.0]        # optional: where arches are looked for
+/// arch_height = 5.0           # optional
+/// contact_tolerance = 0.05    # optional
 /// ```
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Clogging {
     /// Model time without egress that makes a clog.
     pub clog_time: f64,
+    /// The orifice's centre, where arches are looked for.
+    #[serde(default)]
+    pub orifice: [f64; 2],
+    /// Discs whose centres are within this height of the orifice can
+    /// belong to an arch.
+    #[serde(default = "default_arch_height")]
+    pub arch_height: f64,
+    /// Gap below which two discs, or a disc and a wall, are in contact.
+    #[serde(default = "default_tolerance")]
+    pub contact_tolerance: f64,
     #[serde(skip)]
     run: Watch,
+}
+
+fn default_arch_height() -> f64 {
+    5.0
+}
+
+fn default_tolerance() -> f64 {
+    0.05
 }
 
 /// One replica's watch over the flow, in steps.
@@ -76,6 +104,11 @@ struct Watch {
     times_to_clog: Vec<u64>,
     durations: Vec<u64>,
     egress: u64,
+    /// The arch found at each clog, and how many clogs had none.
+    #[serde(default)]
+    arches: Vec<Arch>,
+    #[serde(default)]
+    no_arch: u64,
 }
 
 /// What [`Clogging`] measured in one replica, times in model time.
@@ -97,6 +130,10 @@ pub struct ClogReplica {
     pub clog_durations: Vec<f64>,
     /// How long the clog still going at the end had lasted (censored).
     pub open_clog: Option<f64>,
+    /// The arch at each clog where one spans the orifice.
+    pub arches: Vec<Arch>,
+    /// Clogs where no chain of discs in contact spans it.
+    pub no_arch: u64,
 }
 
 /// A mean and its standard error, over `count` values.
@@ -153,14 +190,35 @@ pub struct ClogSummary {
     pub clog_duration: Mean,
     /// Clogs still going when their window ended.
     pub open_clogs: u64,
+    /// The arches at the clogs.
+    pub arch: ArchSummary,
+}
+
+/// The arches of a point's clogs.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ArchSummary {
+    /// Clogs with an arch.
+    pub found: u64,
+    /// Clogs where no chain spanned the orifice.
+    pub not_found: u64,
+    /// Discs in an arch.
+    pub size: Mean,
+    /// Counts of each size.
+    pub histogram: Histogram,
+    /// Horizontal extent.
+    pub span: Mean,
+    /// The largest angle at a disc, degrees.
+    pub max_angle: Mean,
+    /// Arches with an angle above 180 degrees.
+    pub above_180: u64,
 }
 
 impl Watch {
     /// After step `step` (and its egress events): a clog once more than
-    /// `threshold` steps passed without egress.
-    fn after(&mut self, step: u64) {
+    /// `threshold` steps passed without egress; whether one began.
+    fn after(&mut self, step: u64) -> bool {
         if self.clogged_since.is_some() {
-            return;
+            return false;
         }
         let quiet_from = self.last_egress.unwrap_or(self.flow_start);
         if step - quiet_from > self.threshold {
@@ -169,7 +227,9 @@ impl Watch {
             self.avalanches.push(self.size);
             self.size = 0;
             self.last_egress = None;
+            return true;
         }
+        false
     }
 
     fn result(&self, end: u64) -> ClogReplica {
@@ -191,6 +251,8 @@ impl Watch {
                 .then(|| t(end - self.flow_start)),
             clog_durations: times(&self.durations),
             open_clog: self.clogged_since.map(|c| t(end - c)),
+            arches: self.arches.clone(),
+            no_arch: self.no_arch,
         }
     }
 }
@@ -210,6 +272,11 @@ impl Observer for Clogging {
                     self.clog_time
                 ),
             ));
+        }
+        discflow_core::error::positive("arch_height", self.arch_height)?;
+        discflow_core::error::non_negative("contact_tolerance", self.contact_tolerance)?;
+        if !self.orifice.iter().all(|c| c.is_finite()) {
+            return Err(FieldError::new("orifice", "expected two finite numbers"));
         }
         Ok(())
     }
@@ -245,8 +312,18 @@ impl Observer for Clogging {
         w.last_egress = Some(info.step);
     }
 
-    fn observe(&mut self, _world: &World, info: &StepInfo) {
-        self.run.after(info.step);
+    fn observe(&mut self, world: &World, info: &StepInfo) {
+        if self.run.after(info.step) {
+            let search = Search {
+                centre: DVec2::from(self.orifice),
+                height: self.arch_height,
+                tolerance: self.contact_tolerance,
+            };
+            match arch::find(&arch::discs_near(world, &search), self.contact_tolerance) {
+                Some(a) => self.run.arches.push(a),
+                None => self.run.no_arch += 1,
+            }
+        }
     }
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
@@ -364,6 +441,22 @@ pub fn summarise(replicas: &[ClogReplica]) -> ClogSummary {
         time_to_clog: Survival::kaplan_meier(&ended, &open),
         clog_duration: Mean::of(&durations),
         open_clogs: replicas.iter().filter(|r| r.open_clog.is_some()).count() as u64,
+        arch: arches(replicas),
+    }
+}
+
+fn arches(replicas: &[ClogReplica]) -> ArchSummary {
+    let all: Vec<&Arch> = replicas.iter().flat_map(|r| &r.arches).collect();
+    let of = |f: &dyn Fn(&Arch) -> f64| Mean::of(&all.iter().map(|a| f(a)).collect::<Vec<_>>());
+    let sizes: Vec<u64> = all.iter().map(|a| a.discs.len() as u64).collect();
+    ArchSummary {
+        found: all.len() as u64,
+        not_found: replicas.iter().map(|r| r.no_arch).sum(),
+        size: of(&|a| a.discs.len() as f64),
+        histogram: Histogram::from_samples(&sizes),
+        span: of(&|a| a.span),
+        max_angle: of(&|a| a.max_angle),
+        above_180: all.iter().filter(|a| a.max_angle > 180.0).count() as u64,
     }
 }
 
@@ -371,8 +464,8 @@ inventory::submit! {
     PluginInfo {
         kind: PluginKind::Observer,
         name: "Clogging",
-        summary: "clogs as a process: avalanche sizes and their CCDF, the clogging probability per disc, the time to clog (Kaplan-Meier, censored runs kept) and clog durations",
-        example: "type = \"Clogging\"\nclog_time = 2000.0   # model time without egress that makes a clog",
+        summary: "clogs as a process: avalanche sizes and their CCDF, the clogging probability per disc, the time to clog (Kaplan-Meier, censored runs kept), clog durations, the arch at each clog",
+        example: "type = \"Clogging\"\nclog_time = 2000.0   # model time without egress that makes a clog\norifice = [0.0, 0.0]   # optional\narch_height = 5.0   # optional\ncontact_tolerance = 0.05   # optional",
     }
 }
 
@@ -385,6 +478,9 @@ mod tests {
     fn watch(egress: &[u64], steps: u64, threshold: u64) -> ClogReplica {
         let mut c = Clogging {
             clog_time: threshold as f64,
+            orifice: [0.0; 2],
+            arch_height: 5.0,
+            contact_tolerance: 0.05,
             run: Watch {
                 threshold,
                 step_time: 1.0,

@@ -14,6 +14,7 @@
 //! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
 //!   start another run.
 
+pub mod arch;
 pub mod beverloo_fit;
 pub mod clogging;
 pub mod egress_intervals;
