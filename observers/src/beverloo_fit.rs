@@ -43,12 +43,6 @@ pub struct BeverlooFit {
     /// `β` when it is fixed (and the start when it is fitted).
     #[serde(default = "three_halves")]
     pub beta: f64,
-    /// The swept path, once checked.
-    #[serde(skip)]
-    swept_x: String,
-    /// The other swept paths: one curve per combination of their values.
-    #[serde(skip)]
-    others: Vec<String>,
 }
 
 fn one() -> f64 {
@@ -116,8 +110,10 @@ impl BeverlooFit {
         least_squares(&curve.w, &curve.j, &s, &start, &law).map(|f| (f, weighted))
     }
 
-    /// The sweep's points grouped into curves, in order of first appearance.
-    fn curves(&self, points: &[Value]) -> Result<Vec<Curve>, String> {
+    /// The sweep's points grouped into curves (one per combination of the
+    /// `others` swept values), in order of first appearance; `x` is the
+    /// swept width.
+    fn curves(points: &[Value], x: &str, others: &[String]) -> Result<Vec<Curve>, String> {
         let mut curves: Vec<Curve> = Vec::new();
         for p in points {
             let params = p
@@ -125,25 +121,25 @@ impl BeverlooFit {
                 .and_then(Value::as_object)
                 .ok_or("a point without params")?;
             let w = params
-                .get(&self.swept_x)
+                .get(x)
                 .and_then(Value::as_f64)
-                .ok_or_else(|| format!("a point without a number at {}", self.swept_x))?;
-            let others: serde_json::Map<String, Value> = params
+                .ok_or_else(|| format!("a point without a number at {x}"))?;
+            let rest: serde_json::Map<String, Value> = params
                 .iter()
-                .filter(|(k, _)| self.others.contains(k))
+                .filter(|(k, _)| others.contains(k))
                 .map(|(k, v)| (k.clone(), v.clone()))
                 .collect();
-            let curve = match curves.iter_mut().position(|c| c.params == others) {
+            let curve = match curves.iter_mut().position(|c| c.params == rest) {
                 Some(k) => &mut curves[k],
                 None => {
-                    let label = others
+                    let label = rest
                         .iter()
                         .map(|(k, v)| format!("{k} = {v}"))
                         .collect::<Vec<_>>()
                         .join(", ");
                     curves.push(Curve {
                         label,
-                        params: others,
+                        params: rest,
                         ..Curve::default()
                     });
                     curves.last_mut().ok_or("no curve")?
@@ -238,20 +234,18 @@ impl Analysis for BeverlooFit {
     }
 
     fn analyse(&self, points: &[Value], swept: &[String]) -> Result<Value, String> {
-        let mut this = self.clone();
-        this.swept_x = match (&self.x, swept) {
+        let x = match (&self.x, swept) {
             (Some(x), _) => x.clone(),
             (None, [only]) => only.clone(),
             _ => return Err("expected the swept path of the orifice width in `x`".into()),
         };
-        this.others = swept
+        let others: Vec<String> = swept.iter().filter(|s| **s != x).cloned().collect();
+        let fits: Vec<Value> = Self::curves(points, &x, &others)?
             .iter()
-            .filter(|s| **s != this.swept_x)
-            .cloned()
+            .map(|c| self.entry(c))
             .collect();
-        let fits: Vec<Value> = this.curves(points)?.iter().map(|c| this.entry(c)).collect();
         Ok(json!({
-            "x": this.swept_x,
+            "x": x,
             "diameter": self.diameter,
             "free_beta": self.free_beta,
             "fits": fits,

@@ -309,11 +309,9 @@ fn analyse(study: &Study, points: &[PointSummary]) -> serde_json::Map<String, se
         .map(|p| serde_json::to_value(p).unwrap_or_default())
         .collect();
     let swept: Vec<String> = study.sweep.iter().map(|s| s.0.clone()).collect();
-    let keys = observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
     study
-        .analyses
-        .iter()
-        .zip(keys)
+        .keyed_analyses()
+        .into_iter()
         .map(|(a, key)| {
             let result = a
                 .analyse(&values, &swept)

@@ -283,6 +283,15 @@ impl Study {
     }
 }
 
+impl Study {
+    /// The `[[analyses]]` entries with their keys in `summary.json`'s
+    /// `analyses` (the type name, `Name_2` for a second of the same type).
+    pub fn keyed_analyses(&self) -> Vec<(&dyn discflow_core::Analysis, String)> {
+        let keys = discflow_core::observer::keys(self.analyses.iter().map(|a| a.typetag_name()));
+        self.analyses.iter().map(|a| a.as_ref()).zip(keys).collect()
+    }
+}
+
 /// The study tables of a scenario file, read and checked.
 struct Meta {
     sweep: Vec<(String, Vec<toml::Value>)>,

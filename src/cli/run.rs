@@ -113,8 +113,7 @@ fn show(m: &MeanErr, digits: usize) -> String {
 /// sweep, then what its analyses say.
 pub(super) fn print_summary(study: &Study, summary: &Summary) {
     print_points(study, summary);
-    let keys = discflow_core::observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
-    for (a, key) in study.analyses.iter().zip(keys) {
+    for (a, key) in study.keyed_analyses() {
         let Some(result) = summary.analyses.get(&key) else {
             continue;
         };

@@ -54,8 +54,7 @@ pub fn draw(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>
             )?);
         }
     }
-    let keys = discflow_core::observer::keys(study.analyses.iter().map(|a| a.typetag_name()));
-    for (a, key) in study.analyses.iter().zip(keys) {
+    for (a, key) in study.keyed_analyses() {
         let Some(result) = summary.analyses.get(&key) else {
             continue;
         };
