@@ -96,6 +96,14 @@ impl Particles {
         self.streak[i] = self.streak[i].min(0) - 1;
     }
 
+    /// [`Particles::record_accepted`] or [`Particles::record_rejected`],
+    /// chosen without a branch on `accepted`.
+    #[inline(always)]
+    pub fn record(&mut self, i: usize, accepted: bool) {
+        let s = self.streak[i];
+        self.streak[i] = std::hint::select_unpredictable(accepted, s.max(0) + 1, s.min(0) - 1);
+    }
+
     /// How many particles are active (inside the system).
     pub fn active_count(&self) -> usize {
         self.state

@@ -227,6 +227,20 @@ impl Scene {
         }
     }
 
+    /// Asks the processor to start loading where cell `cell`'s pieces are
+    /// listed. A hint: it changes no result.
+    #[inline(always)]
+    pub(crate) fn prefetch_cell(&self, cell: usize) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+            let p = self.cell_start.as_ptr().wrapping_add(cell).cast::<i8>();
+            // SAFETY: a prefetch reads nothing the program sees and cannot
+            // fault.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(p) };
+        }
+    }
+
     /// Where cell `cell`'s entries are in `cell_pieces` and `cell_piece_ids`.
     #[inline(always)]
     fn cell_range(&self, cell: usize) -> std::ops::Range<usize> {

@@ -80,6 +80,17 @@ impl World {
         self.particles.position[i]
     }
 
+    /// Asks the processor to start loading what a trial move of particle
+    /// `i` (active) reads first, so that a loop that knows its next
+    /// particles (a Monte Carlo cycle's order) overlaps those loads with the
+    /// current trial's work. A hint: it changes no result.
+    #[inline(always)]
+    pub fn prefetch(&self, i: usize) {
+        if let Some(cell) = self.grid.home_cell_of(i) {
+            self.scene.prefetch_cell(cell);
+        }
+    }
+
     /// Whether particle `i`, put at `p`, would overlap a boundary or another
     /// active particle (SPEC §1 overlap rule).
     #[inline(always)]
@@ -152,6 +163,29 @@ impl World {
                 self.grid.relocate_to_cell(i, p, cell);
             }
             None => self.move_to(i, p),
+        }
+    }
+
+    /// Ends a trial: applies it if `accepted` (as [`World::apply`]) and
+    /// records the outcome in the particle's streak
+    /// ([`Particles::record`]). Well inside the grid nothing branches on
+    /// `accepted`: a rejected trial writes back the position it had. An
+    /// acceptance is a coin the processor cannot guess, and a wrong guess
+    /// would throw away the start it has made on the next trial.
+    #[inline(always)]
+    pub fn settle(&mut self, trial: &Trial, accepted: bool) {
+        use std::hint::select_unpredictable;
+        let i = trial.particle();
+        self.particles.record(i, accepted);
+        match self.grid.layout().interior_index(trial.cell) {
+            Some(cell) => {
+                let cell = select_unpredictable(accepted, cell, self.grid.home_cell(i));
+                let p = select_unpredictable(accepted, trial.to(), trial.from());
+                self.particles.position[i] = p;
+                self.grid.relocate_to_cell(i, p, cell);
+            }
+            None if accepted => self.move_to(i, trial.to()),
+            None => {}
         }
     }
 

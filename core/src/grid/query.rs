@@ -104,11 +104,56 @@ impl CellGrid {
         skip: usize,
     ) -> bool {
         debug_assert!(self.capacity == 4 && centre + stride + 1 < self.lines.len());
-        block_order!(centre, stride, |cell| {
-            // SAFETY: the caller guarantees the block exists and AVX.
-            let hits = unsafe { line_hits_avx(self.lines.get_unchecked(cell), pos, reach2) };
-            hits != 0 && self.line_overlaps(cell, hits, pos, radius, skip)
-        })
+        // Every line of the block tested, no branch between them: bit
+        // 4 j + k for slot k of the block's j-th line.
+        let first = centre - stride - 1;
+        let (own_line, own) = (skip >> 2, 1u32 << (skip & 3));
+        let mut all = 0u64;
+        macro_rules! scan {
+            ($($j:literal: $line:expr),+) => {$(
+                let line = $line;
+                // SAFETY: the caller guarantees the block exists and AVX.
+                let hits = unsafe { line_hits_avx(self.lines.get_unchecked(line), pos, reach2) };
+                // the moving disc's own slot always passes the shared test
+                let hits = if line == own_line { hits & !own } else { hits };
+                all |= u64::from(hits) << (4 * $j);
+            )+};
+        }
+        scan!(0: first, 1: first + 1, 2: first + 2,
+              3: centre - 1, 4: centre, 5: centre + 1,
+              6: centre + stride - 1, 7: centre + stride, 8: centre + stride + 1);
+        if self.min_radius == self.max_radius && radius == self.max_radius {
+            // every disc of the same radius: the shared test was exact
+            return all != 0;
+        }
+        if all == 0 {
+            return false;
+        }
+        self.block_hits_overlap(centre, stride, all, pos, radius)
+    }
+
+    /// Whether one of the block's slots whose bits are set in `all` (see
+    /// [`CellGrid::block_overlaps_avx`]) overlaps the disc.
+    #[inline(never)]
+    fn block_hits_overlap(
+        &self,
+        centre: usize,
+        stride: usize,
+        mut all: u64,
+        pos: DVec2,
+        radius: f64,
+    ) -> bool {
+        let rows = [centre - stride - 1, centre - 1, centre + stride - 1];
+        while all != 0 {
+            let bit = all.trailing_zeros() as usize;
+            all &= all - 1;
+            let j = bit >> 2;
+            let slot = ((rows[j / 3] + j % 3) << 2) + (bit & 3);
+            if self.slot_overlaps(slot, pos, radius, DVec2::length_squared) {
+                return true;
+            }
+        }
+        false
     }
 
     /// Whether one of the slots of line `line` whose bits are set in `hits`

@@ -47,6 +47,9 @@ pub struct CellGrid {
     pub(super) home: Vec<u32>,
     /// No radius in the grid is larger: the scan's first, shared test.
     pub(super) max_radius: f64,
+    /// No radius put in since the last clear was smaller: when it equals
+    /// `max_radius`, the shared test is exact for a disc of that radius.
+    pub(super) min_radius: f64,
     /// Whether the processor has AVX: interior scans then take four lanes
     /// at once (same results).
     pub(super) wide: bool,
@@ -67,6 +70,7 @@ impl CellGrid {
             id: vec![NONE; cells * capacity],
             home: vec![NONE; n],
             max_radius: 0.0,
+            min_radius: f64::INFINITY,
             wide: has_avx(),
         }
     }
@@ -174,6 +178,7 @@ impl CellGrid {
         } else {
             radius
         };
+        self.min_radius = self.min_radius.min(radius);
         self.max_radius = self.max_radius.max(radius);
         self.count[cell] += 1;
         self.home[id] = slot as u32;
@@ -219,6 +224,21 @@ impl CellGrid {
         }
     }
 
+    /// The cell particle `id` (in the grid) is in.
+    #[inline(always)]
+    pub(crate) fn home_cell(&self, id: usize) -> usize {
+        self.home[id] as usize >> self.shift
+    }
+
+    /// The cell particle `id` is in, if it is in the grid.
+    #[inline(always)]
+    pub(crate) fn home_cell_of(&self, id: usize) -> Option<usize> {
+        match self.home.get(id) {
+            Some(&slot) if slot != NONE => Some(slot as usize >> self.shift),
+            _ => None,
+        }
+    }
+
     /// Empties the grid.
     pub fn clear(&mut self) {
         self.count.fill(0);
@@ -227,6 +247,7 @@ impl CellGrid {
         self.id.fill(NONE);
         self.home.fill(NONE);
         self.max_radius = 0.0;
+        self.min_radius = f64::INFINITY;
     }
 
     fn grow(&mut self) {

@@ -108,6 +108,9 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
         // or periodic box) there is nothing to look up.
         let may_skip = self.recycler.reinjects() || self.recycler.has_waiting();
         for k in 0..self.order.len() {
+            if let Some(&ahead) = self.order.get(k + PREFETCH_AHEAD) {
+                world.prefetch(ahead as usize);
+            }
             let i = self.order[k] as usize;
             if may_skip && self.skip[i] >= cycle {
                 continue;
@@ -116,20 +119,22 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
             // its load overlaps the proposal's arithmetic
             let from = world.position(i);
             let trial = world.trial(i, from + self.proposal.propose(i, world, rng));
-            if self.acceptance.accept(&trial, world, rng) {
-                world.apply(&trial);
-                world.particles_mut().record_accepted(i);
-                if self.recycler.has_left(trial.to()) {
-                    let back = self.recycler.recycle(i, world, rng, events);
-                    self.skip[i] = if back { cycle } else { u64::MAX };
-                }
-            } else {
-                world.particles_mut().record_rejected(i);
+            let accepted = self.acceptance.accept(&trial, world, rng);
+            world.settle(&trial, accepted);
+            // `&`, not `&&`: the exit test is cheap, and rarely true, so
+            // its branch is guessed right where one on `accepted` is not
+            if accepted & self.recycler.has_left(trial.to()) {
+                let back = self.recycler.recycle(i, world, rng, events);
+                self.skip[i] = if back { cycle } else { u64::MAX };
             }
         }
         Ok(())
     }
 }
+
+/// How many trials ahead a cycle asks for a particle's data
+/// ([`World::prefetch`]).
+const PREFETCH_AHEAD: usize = 4;
 
 /// What a checkpoint keeps of [`MonteCarloDynamics`]: the permutation is
 /// shuffled in place every cycle, so its current order is part of the state.
