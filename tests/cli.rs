@@ -342,3 +342,44 @@ fn results_and_version_carry_their_provenance() {
     );
     assert_eq!(json("run.json")["provenance"]["commit"], commit.as_str());
 }
+
+#[test]
+fn a_snapshot_draws_the_arch_the_clogging_observer_finds() {
+    // the small hopper narrowed to 2.5 diameters is clogged after 5000
+    // cycles (seed 42); the arch is drawn in orange and named
+    let dir = tempfile::tempdir().unwrap();
+    let small = small();
+    let out = discflow(
+        dir.path(),
+        &[
+            "snapshot",
+            &small,
+            "--steps",
+            "5000",
+            "--out",
+            "pic",
+            "--set",
+            "boundaries=[{type=\"Hopper\", height=30.0, angle=0.3, orifice=2.5}]",
+            "--set",
+            "observers=[{type=\"Clogging\", clog_time=200.0}]",
+        ],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("snapshot: arch: "))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let discs: usize = line["snapshot: arch: ".len()..]
+        .trim_end_matches(" discs")
+        .parse()
+        .unwrap();
+    assert!(discs >= 3, "{line}");
+    let svg = std::fs::read_to_string(dir.path().join("pic/snapshot.svg")).unwrap();
+    assert!(svg.contains(&format!("arch: {discs} discs")));
+    // the orange line (ORANGE_800) through the arch's discs, and a dot on each
+    assert!(
+        svg.matches("#EF6C00").count() > discs,
+        "the arch is not drawn"
+    );
+}

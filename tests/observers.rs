@@ -357,3 +357,198 @@ fn a_kick_breaks_md_clogs() {
         "a kicked clog ended: {c}"
     );
 }
+
+/// A study from `text`, run into a temporary folder with its figures.
+fn run_text(text: &str, extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
+    let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
+    let study = Study::load_text("fields.toml", text, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        figures: Some(discflow::figures::draw),
+        ..RunOptions::new(out.path())
+    };
+    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
+    (out, serde_json::from_str(&text).unwrap())
+}
+
+const SETTLING_BOX: &str = r#"
+name = "fields-box"
+seed = 9
+
+[[particles]]
+count = 300
+diameter = 1.0
+
+[[boundaries]]
+type = "WalledBox"
+width = 20.0
+height = 40.0
+
+[model]
+type = "MonteCarlo"
+proposal = { type = "GaussianTetris", sigma = 0.05, alpha = 0.333 }
+
+[run]
+warmup = 100
+measure = 400
+replicas = 2
+
+[[observers]]
+type = "Fields"
+bin = 1.0
+region = [-14.0, -4.0, 14.0, 44.0]
+"#;
+
+/// The sum over the bins of `field × bin²` at point `k` of `summary`.
+fn total(summary: &serde_json::Value, k: usize, field: &str) -> f64 {
+    let f = &summary["points"][k]["observers"]["Fields"];
+    let bin = f["grid"]["bin"].as_f64().unwrap();
+    f[field]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v.as_f64())
+        .sum::<f64>()
+        * bin
+        * bin
+}
+
+#[test]
+fn fields_keep_every_discs_area_in_plain_bins_and_under_a_kernel() {
+    // a closed box (Tetris moves never go up): every disc is in the region
+    // at every sample, so the area fractions add up to the discs' area
+    let area = 300.0 * std::f64::consts::PI / 4.0;
+    for kernel in ["0.0", "0.7"] {
+        let (out, summary) = run_text(SETTLING_BOX, &[&format!("observers.0.kernel={kernel}")]);
+        let got = total(&summary, 0, "area_fraction");
+        assert!(
+            (got / area - 1.0).abs() < 1e-9,
+            "kernel {kernel}: {got} against {area}"
+        );
+        let f = &summary["points"][0]["observers"]["Fields"];
+        assert_eq!(f["replicas"], 2);
+        assert_eq!(f["samples"], 800);
+        // every disc makes a trial each cycle: an acceptance in every bin
+        // with discs, between 0 and 1, and mostly falling discs
+        for (a, d) in f["acceptance"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(f["sums"]["discs"].as_array().unwrap())
+        {
+            assert_eq!(a.is_null(), d.as_f64().unwrap() == 0.0);
+            assert!(a.as_f64().is_none_or(|a| (0.0..=1.0).contains(&a)));
+        }
+        assert!(
+            f["vy"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter_map(|v| v.as_f64())
+                .all(|v| v <= 0.0)
+        );
+        // the map's values as .npy, rows of nx = 28 bins, 48 rows
+        let npy = std::fs::read(out.path().join("fields-area-fraction.npy")).unwrap();
+        let header = u16::from_le_bytes([npy[8], npy[9]]) as usize;
+        assert!(String::from_utf8_lossy(&npy[10..10 + header]).contains("'shape': (48, 28)"));
+        assert_eq!(npy.len(), 10 + header + 8 * 48 * 28);
+        for stem in [
+            "fields-area-fraction",
+            "fields-vy",
+            "fields-acceptance",
+            "fields-n-hit",
+        ] {
+            assert!(
+                out.path().join(format!("{stem}.png")).is_file(),
+                "{stem}.png"
+            );
+        }
+        let csv = std::fs::read_to_string(out.path().join("fields.csv")).unwrap();
+        // after the overridden parameter's column
+        let header = csv.lines().next().unwrap();
+        assert!(
+            header.ends_with(",x,y,area_fraction,area_fraction_stderr,vx,vx_stderr,vy,vy_stderr,acceptance,acceptance_stderr,n_hit,n_hit_stderr"),
+            "{header}"
+        );
+        assert_eq!(csv.lines().count(), 1 + 48 * 28);
+    }
+}
+
+#[test]
+fn fields_refuse_more_bins_than_they_can_hold() {
+    let overrides = [Override::parse("observers.0.bin=0.001").unwrap()];
+    let study = Study::load_text("fields.toml", SETTLING_BOX, &overrides).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        progress: ProgressMode::Quiet,
+        ..RunOptions::new(out.path())
+    };
+    let e = runner::run(&study, &opts).unwrap_err().to_string();
+    assert!(
+        e.contains("observer Fields: 28000 × 48000 bins of side 0.001 over [-14, -4, 14, 44]: expected between 1 and 4000000 bins"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_fields_study_maps_each_height_and_their_difference_per_alpha() {
+    let out = run(
+        "studies/fields-tetris.toml",
+        &["run.warmup=300", "run.measure=300", "run.replicas=2"],
+    );
+    let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let maps = summary["analyses"]["FieldDifference"]["maps"]
+        .as_array()
+        .unwrap();
+    // five fields for each of the two alphas
+    assert_eq!(maps.len(), 10);
+    for m in maps {
+        assert!(m.get("error").is_none(), "{m}");
+        let (a, b) = (
+            m["point"].as_u64().unwrap() as usize,
+            m["minus_point"].as_u64().unwrap() as usize,
+        );
+        let pa = &summary["points"][a]["params"];
+        let pb = &summary["points"][b]["params"];
+        assert_eq!(
+            (
+                pa["boundaries.1.height"].as_f64(),
+                pb["boundaries.1.height"].as_f64()
+            ),
+            (Some(13.5), Some(15.0))
+        );
+        assert_eq!(pa["model.proposal.alpha"], pb["model.proposal.alpha"]);
+        // the difference is the two maps' difference, bin by bin
+        let q = m["quantity"].as_str().unwrap();
+        let fa = summary["points"][a]["observers"]["Fields"][q]
+            .as_array()
+            .unwrap();
+        let fb = summary["points"][b]["observers"]["Fields"][q]
+            .as_array()
+            .unwrap();
+        for ((d, x), y) in m["difference"].as_array().unwrap().iter().zip(fa).zip(fb) {
+            match (x.as_f64(), y.as_f64()) {
+                (Some(x), Some(y)) => assert!((d.as_f64().unwrap() - (x - y)).abs() < 1e-12),
+                _ => assert!(d.is_null()),
+            }
+        }
+        let name = m["name"].as_str().unwrap();
+        for stem in [
+            format!("field-difference-{name}"),
+            format!("field-difference-z-{name}"),
+        ] {
+            assert!(
+                out.path().join(format!("{stem}.npy")).is_file(),
+                "{stem}.npy"
+            );
+            assert!(
+                out.path().join(format!("{stem}.png")).is_file(),
+                "{stem}.png"
+            );
+        }
+    }
+    assert!(out.path().join("fields-area-fraction-3.png").is_file());
+}

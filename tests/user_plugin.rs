@@ -207,6 +207,7 @@ fn a_proposal_an_observer_with_a_figure_and_a_curved_boundary_from_a_user_crate(
         &engine.world,
         "dome",
         discflow::figures::Colouring::Streak,
+        &[],
         out.path(),
         "snapshot",
     )

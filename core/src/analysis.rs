@@ -4,7 +4,7 @@
 use std::fmt::Debug;
 
 use crate::error::FieldError;
-use crate::outputs::Axis;
+use crate::outputs::{Axis, MapFigure};
 
 /// Reads the summaries of a study's sweep points and computes something
 /// from all of them together (a fit across the sweep), declared in the
@@ -62,6 +62,11 @@ pub trait Analysis: Debug + Send + Sync + dyn_clone::DynClone {
     ) -> Result<serde_json::Value, String>;
     /// The figures drawn from the result (default: none).
     fn figures(&self) -> Vec<FitFigure> {
+        Vec::new()
+    }
+    /// The heat maps drawn from the result, and written as `.npy`
+    /// (default: none).
+    fn maps(&self) -> Vec<MapFigure> {
         Vec::new()
     }
     /// Lines that `discflow run` prints of the result (default: none).

@@ -5,7 +5,7 @@ use std::fmt::Debug;
 use crate::engine::{RunPlan, StepInfo};
 use crate::error::{Error, FieldError, Result};
 use crate::event::Event;
-use crate::outputs::{FigureSpec, TableSpec};
+use crate::outputs::{FigureSpec, Highlight, MapFigure, TableSpec};
 use crate::trigger::Trigger;
 use crate::world::World;
 
@@ -107,6 +107,19 @@ pub trait Observer: Debug + Send + Sync + dyn_clone::DynClone {
 
     /// The tables written from the combined results (default: none).
     fn tables(&self) -> Vec<TableSpec> {
+        Vec::new()
+    }
+
+    /// The heat maps drawn from each point's combined result, and written
+    /// as `.npy` (default: none).
+    fn maps(&self) -> Vec<MapFigure> {
+        Vec::new()
+    }
+
+    /// What to point out in a picture of `world` (`discflow snapshot`
+    /// draws it over the discs); called on the configured observer, with
+    /// no [`Observer::setup`] before it. Default: nothing.
+    fn highlights(&self, _world: &World) -> Vec<Highlight> {
         Vec::new()
     }
 

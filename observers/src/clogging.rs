@@ -2,7 +2,7 @@
 //! survival curve, and how long clogs last.
 
 use discflow_core::engine::{RunPlan, StepInfo};
-use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
+use discflow_core::outputs::{Axis, FigureSpec, Highlight, Plot, TableSpec};
 use discflow_core::{
     DVec2, Error, Event, FieldError, Observer, PluginInfo, PluginKind, Result, World, inventory,
     serde_json,
@@ -33,7 +33,8 @@ use crate::survival::Survival;
 ///   in contact (gap below `contact_tolerance`) from a disc touching a wall
 ///   left of the orifice to one touching a wall right of it, among the
 ///   discs within `arch_height` of the orifice: its discs, span and
-///   largest angle.
+///   largest angle. `discflow snapshot` draws the arch it finds in the
+///   picture's world.
 ///
 /// Combined over a point's replicas: the avalanche sizes' histogram and
 /// complementary distribution `P(S >= s)`, their mean with its standard
@@ -168,6 +169,11 @@ pub struct Avalanches {
     pub histogram: Histogram,
     /// `P(S >= s)`: `x` is s.
     pub ccdf: Ccdf,
+    /// Its pointwise 95% band (Wilson's score interval for a proportion of
+    /// the avalanches: each finished avalanche one independent sample).
+    pub ccdf_lower: Vec<f64>,
+    /// See `ccdf_lower`.
+    pub ccdf_upper: Vec<f64>,
 }
 
 /// [`Clogging`] combined over a point's replicas.
@@ -257,6 +263,18 @@ impl Watch {
     }
 }
 
+impl Clogging {
+    /// The arch spanning the orifice in `world`, if there is one.
+    fn arch(&self, world: &World) -> Option<Arch> {
+        let search = Search {
+            centre: DVec2::from(self.orifice),
+            height: self.arch_height,
+            tolerance: self.contact_tolerance,
+        };
+        arch::find(&arch::discs_near(world, &search), self.contact_tolerance)
+    }
+}
+
 fn fail(message: String) -> Error {
     Error::Run { step: 0, message }
 }
@@ -314,12 +332,7 @@ impl Observer for Clogging {
 
     fn observe(&mut self, world: &World, info: &StepInfo) {
         if self.run.after(info.step) {
-            let search = Search {
-                centre: DVec2::from(self.orifice),
-                height: self.arch_height,
-                tolerance: self.contact_tolerance,
-            };
-            match arch::find(&arch::discs_near(world, &search), self.contact_tolerance) {
+            match self.arch(world) {
                 Some(a) => self.run.arches.push(a),
                 None => self.run.no_arch += 1,
             }
@@ -328,6 +341,17 @@ impl Observer for Clogging {
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         to_json(self.run.result(plan.measure), plan)
+    }
+
+    fn highlights(&self, world: &World) -> Vec<Highlight> {
+        let p = world.particles();
+        self.arch(world)
+            .map(|a| Highlight {
+                label: format!("arch: {} discs", a.discs.len()),
+                path: a.discs.iter().map(|&i| p.position[i as usize]).collect(),
+            })
+            .into_iter()
+            .collect()
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
@@ -354,9 +378,11 @@ impl Observer for Clogging {
                 title: "avalanche sizes P(S >= s)".into(),
                 x: Axis::linear("s (discs)"),
                 y: Axis::log("P(S >= s)"),
-                plot: Plot::Lines {
+                plot: Plot::Band {
                     x: "/avalanche/ccdf/x".into(),
                     y: "/avalanche/ccdf/p".into(),
+                    lower: "/avalanche/ccdf_lower".into(),
+                    upper: "/avalanche/ccdf_upper".into(),
                 },
             },
             FigureSpec {
@@ -364,9 +390,11 @@ impl Observer for Clogging {
                 title: "time to clog, Kaplan-Meier".into(),
                 x: Axis::linear("t ({time}s)"),
                 y: Axis::linear("P(no clog by t)"),
-                plot: Plot::Lines {
+                plot: Plot::Band {
                     x: "/time_to_clog/t".into(),
                     y: "/time_to_clog/s".into(),
+                    lower: "/time_to_clog/lower".into(),
+                    upper: "/time_to_clog/upper".into(),
                 },
             },
             FigureSpec {
@@ -389,6 +417,8 @@ impl Observer for Clogging {
                 columns: vec![
                     ("s".into(), "/avalanche/ccdf/x".into()),
                     ("p".into(), "/avalanche/ccdf/p".into()),
+                    ("lower".into(), "/avalanche/ccdf_lower".into()),
+                    ("upper".into(), "/avalanche/ccdf_upper".into()),
                 ],
             },
             TableSpec {
@@ -433,16 +463,30 @@ pub fn summarise(replicas: &[ClogReplica]) -> ClogSummary {
             mean: p,
             stderr: p.map(|p| (p * (1.0 - p) / egress as f64).sqrt()),
         },
-        avalanche: Avalanches {
-            mean: Mean::of(&sizes.iter().map(|&s| s as f64).collect::<Vec<_>>()),
-            ccdf: histogram.ccdf(),
-            histogram,
+        avalanche: {
+            let ccdf = histogram.ccdf();
+            let (ccdf_lower, ccdf_upper) = ccdf.p.iter().map(|&p| wilson(p, sizes.len())).unzip();
+            Avalanches {
+                mean: Mean::of(&sizes.iter().map(|&s| s as f64).collect::<Vec<_>>()),
+                ccdf,
+                ccdf_lower,
+                ccdf_upper,
+                histogram,
+            }
         },
         time_to_clog: Survival::kaplan_meier(&ended, &open),
         clog_duration: Mean::of(&durations),
         open_clogs: replicas.iter().filter(|r| r.open_clog.is_some()).count() as u64,
         arch: arches(replicas),
     }
+}
+
+/// Wilson's 95% score interval for a proportion `p` of `n` samples.
+fn wilson(p: f64, n: usize) -> (f64, f64) {
+    let (z2, n) = (1.96f64 * 1.96, n as f64);
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = (z2 * (p * (1.0 - p) / n + z2 / (4.0 * n * n))).sqrt() / (1.0 + z2 / n);
+    ((centre - half).max(0.0), (centre + half).min(1.0))
 }
 
 fn arches(replicas: &[ClogReplica]) -> ArchSummary {
@@ -537,6 +581,16 @@ mod tests {
         assert_eq!((s.replicas, s.clogs, s.egress, s.open_clogs), (2, 2, 11, 1));
         assert_eq!(s.avalanche.mean.mean, Some(3.5));
         assert_eq!(s.avalanche.ccdf.x, [3, 4]);
+        // the band: P(S >= 3) = 1 of 2 avalanches, P(S >= 4) = 1/2, whose
+        // Wilson 95% intervals are (0.342, 1) and (0.0945, 0.9055)
+        let band = |k: usize| (s.avalanche.ccdf_lower[k], s.avalanche.ccdf_upper[k]);
+        assert!(
+            (band(0).0 - 0.3424).abs() < 1e-4 && band(0).1 == 1.0,
+            "{:?}",
+            band(0)
+        );
+        assert!((band(1).0 - 0.0945).abs() < 1e-4 && (band(1).1 - 0.9055).abs() < 1e-4);
+        assert_eq!(wilson(0.5, 4).0.mul_add(1e3, 0.0).round(), 150.0);
         assert_eq!(s.clog_probability.mean, Some(2.0 / 11.0));
         // times to clog 5, 10 and one censored at 25
         assert_eq!(s.time_to_clog.t, [0.0, 5.0, 10.0]);

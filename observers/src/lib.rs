@@ -9,6 +9,10 @@
 //! - [`HitStatistics`]: `|n_hit|` below the obstacle and its CCDF;
 //! - [`Clogging`]: avalanches between clogs, the time to clog as a survival
 //!   curve, clog durations;
+//! - [`Fields`]: coarse-grained fields on a grid of bins (area fraction,
+//!   velocity, acceptance, `|n_hit|`), drawn as heat maps;
+//! - [`FieldDifference`] (a study analysis): one point's fields minus
+//!   another's, in standard errors too;
 //! - [`BeverlooFit`] (a study analysis): Beverloo's law fitted to the flow
 //!   rate against the orifice width;
 //! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
@@ -18,6 +22,8 @@ pub mod arch;
 pub mod beverloo_fit;
 pub mod clogging;
 pub mod egress_intervals;
+pub mod field_difference;
+pub mod fields;
 pub mod fit;
 pub mod flow_rate;
 pub mod frame_file;
@@ -30,6 +36,8 @@ pub mod trajectory;
 pub use beverloo_fit::BeverlooFit;
 pub use clogging::{ClogReplica, ClogSummary, Clogging};
 pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
+pub use field_difference::FieldDifference;
+pub use fields::{Fields, FieldsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
 pub use histogram::{Ccdf, Histogram};
 pub use hit_statistics::{HitStatistics, HitStatisticsResult};

@@ -479,7 +479,16 @@ impl Simulation {
             );
             (t, discflow_figures::Colouring::Streak)
         };
-        discflow_figures::snapshot(&self.lock()?.engine.world, &title, colouring, &dir, &stem)
+        let state = self.lock()?;
+        let world = &state.engine.world;
+        let highlights: Vec<_> = self
+            .loaded
+            .scenario
+            .observers
+            .iter()
+            .flat_map(|o| o.highlights(world))
+            .collect();
+        discflow_figures::snapshot(world, &title, colouring, &highlights, &dir, &stem)
             .map_err(|e| RunFailure::new_err(e.to_string()))
     }
 

@@ -16,6 +16,7 @@
 
 pub mod embedded;
 pub mod load;
+pub mod maps;
 pub mod merge;
 pub mod outputs;
 pub mod provenance;

@@ -1,6 +1,6 @@
 //! Everything a finished study writes besides the replica files and the
-//! figures: `summary.json`, `summary.csv` and the tables its observers
-//! declare ([`discflow_core::Observer::tables`]). Shared by `run` and
+//! figures: `summary.json`, `summary.csv`, the tables its observers
+//! declare ([`discflow_core::Observer::tables`]) and its maps' values. Shared by `run` and
 //! `merge`, so that they write the same bytes.
 
 use std::path::{Path, PathBuf};
@@ -12,8 +12,9 @@ use crate::results::{self, MeanErr, Summary};
 use crate::runner::{RunError, output_error};
 use crate::study::Study;
 
-/// Writes `summary.json`, `summary.csv` and every declared table into
-/// `out`; returns the tables' files.
+/// Writes `summary.json`, `summary.csv`, every declared table and every
+/// declared map's `.npy` ([`crate::maps`]) into `out`; returns the tables'
+/// and the maps' files.
 pub fn write(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>, RunError> {
     let put = |name: &str, text: &str| {
         let path = out.join(name);
@@ -29,6 +30,7 @@ pub fn write(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf
         let csv = table.map_err(|e| output_error(&out.join(&name), e))?;
         files.push(put(&name, &csv)?);
     }
+    files.extend(crate::maps::write(study, summary, out)?);
     Ok(files)
 }
 

@@ -55,7 +55,24 @@ pub(super) fn snapshot(args: SnapshotArgs) -> Result<(), Failure> {
     } else {
         plot::Colouring::Streak
     };
-    plot::snapshot(&engine.world, &title, colouring, &out, "snapshot").map_err(Failure::run)?;
+    let highlights: Vec<_> = loaded
+        .scenario
+        .observers
+        .iter()
+        .flat_map(|o| o.highlights(&engine.world))
+        .collect();
+    plot::snapshot(
+        &engine.world,
+        &title,
+        colouring,
+        &highlights,
+        &out,
+        "snapshot",
+    )
+    .map_err(Failure::run)?;
+    for h in &highlights {
+        println!("snapshot: {}", h.label);
+    }
     println!(
         "snapshot: {} and snapshot.svg",
         out.join("snapshot.png").display()

@@ -44,6 +44,7 @@ pub(crate) fn draw(
                 .zip(&e)
                 .map(|((x, y), e)| (*x, y - e, y + e))
                 .collect(),
+            band: Vec::new(),
             markers: true,
             joined: false,
         };
@@ -61,6 +62,7 @@ pub(crate) fn draw(
             colour: colour(k),
             points: cx.into_iter().zip(cy).collect(),
             errors: Vec::new(),
+            band: Vec::new(),
             markers: false,
             joined: true,
         };

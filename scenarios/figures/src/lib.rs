@@ -8,6 +8,8 @@
 //! - every figure an observer declares ([`discflow_core::Observer::figures`]),
 //!   such as the CCDFs of the egress intervals and of `|n_hit|` (Figs. 4b,
 //!   5b, 6): this crate knows no observer by name;
+//! - the heat maps observers and analyses declare
+//!   ([`discflow_core::Observer::maps`]), with the boundaries on top;
 //! - [`snapshot`]: a system's boundaries and discs (Fig. 1b).
 //!
 //! The scenario crate writes results and tables and knows nothing of
@@ -17,6 +19,7 @@ mod analysed;
 mod canvas;
 mod curves;
 mod flow;
+mod mapped;
 mod observed;
 mod snapshot;
 
@@ -64,6 +67,7 @@ pub fn draw(study: &Study, summary: &Summary, out: &Path) -> Result<Vec<PathBuf>
             files.extend(analysed::draw(summary, result, &spec, &stem, &info, out)?);
         }
     }
+    files.extend(mapped::draw(study, summary, &info, out)?);
     Ok(files)
 }
 

@@ -23,6 +23,8 @@ pub(crate) struct Series {
     pub points: Vec<(f64, f64)>,
     /// `(x, low, high)` error bars.
     pub errors: Vec<(f64, f64, f64)>,
+    /// `(x, low, high)` of a band shaded about the line.
+    pub band: Vec<(f64, f64, f64)>,
     pub markers: bool,
     /// Whether a line joins the points.
     pub joined: bool,
@@ -52,9 +54,13 @@ pub(crate) fn draw(
     let fill = |l: &str| fill_label(l, info.steps, info.time_unit);
     let mut files = Vec::new();
     match &spec.plot {
-        Plot::Lines { x, y } => {
+        Plot::Lines { x, y } | Plot::Band { x, y, .. } => {
+            let band = match &spec.plot {
+                Plot::Band { lower, upper, .. } => Some((lower.as_str(), upper.as_str())),
+                _ => None,
+            };
             for (k, curve) in curves.iter().enumerate() {
-                let series = lines(study, summary, curve, key, x, y, spec);
+                let series = lines(study, summary, curve, key, (x, y), band, spec);
                 if series.iter().all(|s| s.points.is_empty()) {
                     continue;
                 }
@@ -116,14 +122,15 @@ fn drawable((x, y): (f64, f64), spec: &FigureSpec) -> bool {
     fits(x, spec.x.scale) && fits(y, spec.y.scale)
 }
 
-/// One line per point of `curve`.
+/// One line per point of `curve`, with its band (pointers to the lower and
+/// upper edges) when given.
 fn lines(
     study: &Study,
     summary: &Summary,
     curve: &Curve,
     key: &str,
-    x: &str,
-    y: &str,
+    (x, y): (&str, &str),
+    band: Option<(&str, &str)>,
     spec: &FigureSpec,
 ) -> Vec<Series> {
     let x_label = study.x_axis().map(|(_, l)| l);
@@ -135,6 +142,18 @@ fn lines(
             let result = summary.points[*i].observers.get(key)?;
             let xs = numbers(result.pointer(x)?);
             let ys = numbers(result.pointer(y)?);
+            let band = band
+                .and_then(|(lo, hi)| {
+                    Some((numbers(result.pointer(lo)?), numbers(result.pointer(hi)?)))
+                })
+                .map(|(lo, hi)| {
+                    xs.iter()
+                        .zip(lo.into_iter().zip(hi))
+                        .map(|(&x, (lo, hi))| (x, lo, hi))
+                        .filter(|&(x, lo, hi)| drawable((x, lo), spec) && drawable((x, hi), spec))
+                        .collect()
+                })
+                .unwrap_or_default();
             let points = xs
                 .into_iter()
                 .zip(ys)
@@ -148,6 +167,7 @@ fn lines(
                 colour: colour(k),
                 points,
                 errors: Vec::new(),
+                band,
                 markers: false,
                 joined: true,
             })
@@ -173,6 +193,7 @@ fn points(
                 colour: colour(k),
                 points: Vec::new(),
                 errors: Vec::new(),
+                band: Vec::new(),
                 markers: true,
                 joined: true,
             };
@@ -223,8 +244,11 @@ impl Figure for Chart<'_> {
         let all = || self.series.iter().flat_map(|s| s.points.iter());
         let errs = || self.series.iter().flat_map(|s| s.errors.iter());
         let (x0, x1) = range(all().map(|p| p.0), self.x.1);
+        let bands = || self.series.iter().flat_map(|s| s.band.iter());
         let (y0, y1) = range(
-            all().map(|p| p.1).chain(errs().flat_map(|e| [e.1, e.2])),
+            all()
+                .map(|p| p.1)
+                .chain(errs().chain(bands()).flat_map(|e| [e.1, e.2])),
             self.y.1,
         );
         match (self.x.1, self.y.1) {
@@ -277,6 +301,18 @@ impl Chart<'_> {
         mesh.draw().map_err(|e| e.to_string())?;
         for s in self.series {
             let c = s.colour;
+            if !s.band.is_empty() {
+                // the lower edge out, the upper edge back: one shaded polygon
+                let outline: Vec<(f64, f64)> = s
+                    .band
+                    .iter()
+                    .map(|&(x, lo, _)| (x, lo))
+                    .chain(s.band.iter().rev().map(|&(x, _, hi)| (x, hi)))
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(outline, c.mix(0.18).filled())))
+                    .map_err(|e| e.to_string())?;
+            }
             let line = if s.joined {
                 s.points.clone()
             } else {

@@ -2,9 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use discflow_core::{DVec2, ParticleState, Primitive, World};
+use discflow_core::outputs::Highlight;
+use discflow_core::{DVec2, ParticleState, Primitive, Scene, World};
 use discflow_scenarios::RunError;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::full_palette;
 
@@ -39,12 +41,16 @@ pub enum Colouring {
 }
 
 /// Draws a snapshot of `world` (paper Fig. 1b) into `<stem>.png` and
-/// `.svg`: every boundary's outline ([`discflow_core::Boundary::outline`])
-/// and every disc, coloured by its counters or its speed. Returns the files.
+/// `.svg`: every boundary's outline ([`discflow_core::Boundary::outline`]),
+/// every disc, coloured by its counters or its speed, and over them each
+/// of `highlights` (what the scenario's observers point out:
+/// [`discflow_core::Observer::highlights`]), a thick orange line through
+/// its points, its label in the title. Returns the files.
 pub fn snapshot(
     world: &World,
     title: &str,
     colouring: Colouring,
+    highlights: &[Highlight],
     dir: &Path,
     stem: &str,
 ) -> Result<Vec<PathBuf>, RunError> {
@@ -82,6 +88,7 @@ pub fn snapshot(
         world,
         title,
         colouring,
+        highlights,
         lo,
         hi,
         scale,
@@ -94,6 +101,7 @@ struct SnapshotFigure<'a> {
     world: &'a World,
     title: &'a str,
     colouring: Colouring,
+    highlights: &'a [Highlight],
     lo: DVec2,
     hi: DVec2,
     scale: f64,
@@ -112,12 +120,15 @@ impl Figure for SnapshotFigure<'_> {
         let outside = (0..p.len())
             .filter(|&i| p.state[i] == ParticleState::Active && !inside(p.position[i]))
             .count();
-        let title = if outside > 0 {
+        let mut title = if outside > 0 {
             let discs = if outside == 1 { "disc" } else { "discs" };
             format!("{title} ({outside} {discs} outside the frame)")
         } else {
             title.to_string()
         };
+        for h in self.highlights {
+            title.push_str(&format!("; {}", h.label));
+        }
         let (left, right) = root.split_horizontally(plot_px + 60);
         let mut chart = ChartBuilder::on(&left)
             .caption(&title, (FONT, 20))
@@ -135,28 +146,7 @@ impl Figure for SnapshotFigure<'_> {
         let (px, _) = chart.plotting_area().get_pixel_range();
         let per_unit = (px.end - px.start) as f64 / (hi.x - lo.x);
         let radius = |r: f64| ((r * per_unit).round() as i32).max(1);
-        let wall = full_palette::GREEN_700.stroke_width(3);
-        for shape in scene.boundaries().iter().flat_map(|b| b.outline()) {
-            match shape {
-                Primitive::Disc { centre, radius: r } => chart
-                    .draw_series(std::iter::once(Circle::new(
-                        (centre.x, centre.y),
-                        radius(r),
-                        wall,
-                    )))
-                    .map(|_| ()),
-                other => chart
-                    .draw_series(LineSeries::new(
-                        other
-                            .polyline(4.0 / per_unit)
-                            .into_iter()
-                            .map(|q| (q.x, q.y)),
-                        wall,
-                    ))
-                    .map(|_| ()),
-            }
-            .map_err(|e| e.to_string())?;
-        }
+        draw_outlines(&mut chart, scene, per_unit)?;
         chart
             .draw_series(
                 (0..p.len())
@@ -175,8 +165,57 @@ impl Figure for SnapshotFigure<'_> {
                     }),
             )
             .map_err(|e| e.to_string())?;
+        let marker = full_palette::ORANGE_800;
+        for h in self.highlights {
+            chart
+                .draw_series(LineSeries::new(
+                    h.path.iter().map(|q| (q.x, q.y)),
+                    marker.stroke_width(4),
+                ))
+                .map_err(|e| e.to_string())?;
+            chart
+                .draw_series(
+                    h.path
+                        .iter()
+                        .map(|q| Circle::new((q.x, q.y), 4, marker.filled())),
+                )
+                .map_err(|e| e.to_string())?;
+        }
         colour_bar(&right, scale, colouring)
     }
+}
+
+/// Draws every boundary's outline ([`discflow_core::Boundary::outline`])
+/// on `chart`, whose horizontal scale is `per_unit` pixels a unit.
+pub(crate) fn draw_outlines<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    scene: &Scene,
+    per_unit: f64,
+) -> DrawResult {
+    let radius = |r: f64| ((r * per_unit).round() as i32).max(1);
+    let wall = full_palette::GREEN_700.stroke_width(3);
+    for shape in scene.boundaries().iter().flat_map(|b| b.outline()) {
+        match shape {
+            Primitive::Disc { centre, radius: r } => chart
+                .draw_series(std::iter::once(Circle::new(
+                    (centre.x, centre.y),
+                    radius(r),
+                    wall,
+                )))
+                .map(|_| ()),
+            other => chart
+                .draw_series(LineSeries::new(
+                    other
+                        .polyline(4.0 / per_unit)
+                        .into_iter()
+                        .map(|q| (q.x, q.y)),
+                    wall,
+                ))
+                .map(|_| ()),
+        }
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 fn speed_colour(speed: f64, scale: f64) -> RGBColor {
@@ -301,7 +340,7 @@ mod tests {
         let dir =
             std::env::temp_dir().join(format!("discflow-outline-{drawn}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        snapshot(&world, "round", Colouring::Streak, &dir, "s").unwrap();
+        snapshot(&world, "round", Colouring::Streak, &[], &dir, "s").unwrap();
         let text = std::fs::read_to_string(dir.join("s.svg")).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
         text
