@@ -89,6 +89,7 @@ fn every_good_file_loads_and_places() {
     all.extend(files("scenarios/bench"));
     all.extend(files("scenarios/paper"));
     all.extend(files("scenarios/examples"));
+    all.extend(files("scenarios/studies"));
     for path in all {
         let (result, _) = outcome(&path);
         if let Err(e) = result {

@@ -13,14 +13,37 @@ for s >= 1 with p = 1 / mean:
 - the sizes where the geometric CCDF leaves the measured CCDF's pointwise
   95% band (`ccdf_lower`, `ccdf_upper`; the band is of every avalanche,
   the empty ones too, so it is a little wide at small sizes): size
-  (measured, model), from size 2 (at 1 both are 1 but for the empty ones).
+  (measured, model), from size 2 (at 1 both are 1 but for the empty ones);
+- the same test on the tail alone, sizes from 5 on, against a geometric
+  law shifted to start at 5 (silo experiments find an exponential tail,
+  and departures at the smallest sizes).
 
     python3 validation/avalanches-tetris/exponential.py RUN_FOLDER
 """
 import json
 import math
+
+# the tail tested on its own: sizes from TAIL on, against a geometric law
+# shifted to start there
+TAIL = 5
 import os
 import sys
+
+
+def ks_geometric(hist, start):
+    """KS distance between the sizes >= start and the geometric law of
+    their mean on start, start + 1, ...; their number; the 5% critical D
+    with the mean fitted (Stephens' form of Lilliefors' test)."""
+    tail = {s - start + 1: m for s, m in hist.items() if s >= start}
+    n = sum(tail.values())
+    p = n / sum(s * m for s, m in tail.items())
+    d, seen = 0.0, 0
+    for s in range(1, max(tail) + 1):
+        below = seen / n
+        seen += tail.get(s, 0)
+        d = max(d, abs(seen / n - (1.0 - (1.0 - p) ** s)), abs(below - (1.0 - (1.0 - p) ** (s - 1))))
+    rn = math.sqrt(n)
+    return d, n, 1.094 / (rn + 0.26 + 0.5 / rn) + 0.2 / n
 
 
 def main(folder):
@@ -60,6 +83,9 @@ def main(folder):
             f"the geometric CCDF is outside the 95% band at {len(outside)} of {len(a['ccdf']['x'])} sizes"
             + (f": {', '.join(outside[:8])}{', ...' if len(outside) > 8 else ''}" if outside else "")
         )
+        td, tn, tc = ks_geometric(hist, TAIL)
+        tverdict = "consistent with" if td < tc else "rejects"
+        print(f"  the tail, sizes >= {TAIL} ({tn} avalanches): KS D = {td:.4f}, 5% critical {tc:.4f}: {tverdict} an exponential tail")
 
 
 if __name__ == "__main__":
