@@ -45,6 +45,9 @@ pub struct BeverlooFit {
     pub beta: f64,
 }
 
+/// Which swept path `x` is, for messages.
+const WIDTH: &str = "of the orifice width";
+
 fn one() -> f64 {
     1.0
 }
@@ -217,28 +220,11 @@ impl Analysis for BeverlooFit {
                 format!("expected a positive exponent, got {}", self.beta),
             ));
         }
-        match &self.x {
-            Some(x) if !swept.contains(x) => Err(FieldError::new(
-                "x",
-                format!("`{x}` is not swept; the sweep has {}", list(swept)),
-            )),
-            None if swept.len() != 1 => Err(FieldError::new(
-                "x",
-                format!(
-                    "expected the swept path of the orifice width (the sweep has {})",
-                    list(swept)
-                ),
-            )),
-            _ => Ok(()),
-        }
+        crate::swept::check(self.x.as_deref(), swept, WIDTH)
     }
 
     fn analyse(&self, points: &[Value], swept: &[String]) -> Result<Value, String> {
-        let x = match (&self.x, swept) {
-            (Some(x), _) => x.clone(),
-            (None, [only]) => only.clone(),
-            _ => return Err("expected the swept path of the orifice width in `x`".into()),
-        };
+        let x = crate::swept::path(self.x.as_deref(), swept, WIDTH)?;
         let others: Vec<String> = swept.iter().filter(|s| **s != x).cloned().collect();
         let fits: Vec<Value> = Self::curves(points, &x, &others)?
             .iter()
@@ -303,18 +289,6 @@ impl Analysis for BeverlooFit {
             data: ("/w".into(), "/J".into(), "/J_stderr".into()),
             curve: ("/curve_w".into(), "/curve_J".into()),
         }]
-    }
-}
-
-fn list(swept: &[String]) -> String {
-    if swept.is_empty() {
-        "no swept path".into()
-    } else {
-        swept
-            .iter()
-            .map(|s| format!("`{s}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
     }
 }
 

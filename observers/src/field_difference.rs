@@ -44,6 +44,9 @@ pub struct FieldDifference {
     pub observer: String,
 }
 
+/// Which swept path `x` is, for messages.
+const PATH: &str = "the two points differ in";
+
 fn every_quantity() -> Vec<String> {
     QUANTITIES.iter().map(|(q, _)| q.to_string()).collect()
 }
@@ -52,35 +55,12 @@ fn fields_key() -> String {
     "Fields".into()
 }
 
-fn list(swept: &[String]) -> String {
-    if swept.is_empty() {
-        "no swept path".into()
-    } else {
-        swept
-            .iter()
-            .map(|s| format!("`{s}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    }
-}
-
 /// Whether a swept value is `want`.
 fn same(value: Option<f64>, want: f64) -> bool {
     value.is_some_and(|v| (v - want).abs() <= 1e-9 * want.abs().max(1.0))
 }
 
 impl FieldDifference {
-    fn path(&self, swept: &[String]) -> Result<String, String> {
-        match (&self.x, swept) {
-            (Some(x), _) => Ok(x.clone()),
-            (None, [only]) => Ok(only.clone()),
-            _ => Err(format!(
-                "expected the swept path the points differ in (`x`; the sweep has {})",
-                list(swept)
-            )),
-        }
-    }
-
     /// One map entry: `quantity` of point `a` minus that of point `b`.
     fn entry(
         &self,
@@ -152,24 +132,11 @@ impl Analysis for FieldDifference {
                 ));
             }
         }
-        match &self.x {
-            Some(x) if !swept.contains(x) => Err(FieldError::new(
-                "x",
-                format!("`{x}` is not swept; the sweep has {}", list(swept)),
-            )),
-            None if swept.len() != 1 => Err(FieldError::new(
-                "x",
-                format!(
-                    "expected the swept path the two points differ in (the sweep has {})",
-                    list(swept)
-                ),
-            )),
-            _ => Ok(()),
-        }
+        crate::swept::check(self.x.as_deref(), swept, PATH)
     }
 
     fn analyse(&self, points: &[Value], swept: &[String]) -> Result<Value, String> {
-        let x = self.path(swept)?;
+        let x = crate::swept::path(self.x.as_deref(), swept, PATH)?;
         let others: Vec<&String> = swept.iter().filter(|s| **s != x).collect();
         let param = |k: usize, path: &str| {
             points[k].pointer(&format!("/params/{}", path.replace('/', "~1")))

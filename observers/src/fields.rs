@@ -75,6 +75,10 @@ fn default_bin() -> f64 {
 /// The most bins a field may have.
 const MAX_BINS: usize = 4_000_000;
 
+/// The widest kernel, in bins: a disc then spreads over at most
+/// (2 × 3 × 16 + 1)² ≈ 10^4 bins.
+const MAX_KERNEL_BINS: f64 = 16.0;
+
 /// The weighted sums a replica accumulates, bin by bin.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct FieldSums {
@@ -397,6 +401,15 @@ impl Observer for Fields {
     fn validate(&self) -> Result<(), FieldError> {
         positive("bin", self.bin)?;
         non_negative("kernel", self.kernel)?;
+        if self.kernel > MAX_KERNEL_BINS * self.bin {
+            return Err(FieldError::new(
+                "kernel",
+                format!(
+                    "{} is wider than {MAX_KERNEL_BINS} bins of {}: each disc would spread over more than 10^4 bins; expected larger bins or a narrower kernel",
+                    self.kernel, self.bin
+                ),
+            ));
+        }
         if let Some(r) = self.region {
             for (name, v) in ["x_min", "y_min", "x_max", "y_max"].iter().zip(r) {
                 finite(&format!("region.{name}"), v)?;

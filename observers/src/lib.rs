@@ -31,6 +31,7 @@ pub mod histogram;
 pub mod hit_statistics;
 pub mod stats;
 pub mod survival;
+mod swept;
 pub mod trajectory;
 
 pub use beverloo_fit::BeverlooFit;

@@ -5,14 +5,14 @@
 use std::path::{Path, PathBuf};
 
 use discflow_core::outputs::fill_label;
-use discflow_core::{ModelInfo, Scene};
+use discflow_core::{DVec2, ModelInfo, Scene};
 use discflow_scenarios::maps::Map;
 use discflow_scenarios::{RunError, Study, Summary};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::canvas::{DrawResult, FONT, Figure, both};
-use crate::snapshot::draw_outlines;
+use crate::snapshot::{draw_outlines, plane_chart};
 
 /// Draws every map of the study; returns the files.
 pub(crate) fn draw(
@@ -120,19 +120,8 @@ impl Figure for MapFigure<'_> {
         let (map, g) = (self.map, &self.map.grid);
         let (x1, y1) = (g.x0 + g.nx as f64 * g.bin, g.y0 + g.ny as f64 * g.bin);
         let (left, right) = root.split_horizontally(self.plot_px + 60);
-        let mut chart = ChartBuilder::on(&left)
-            .caption(self.title, (FONT, 16))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
-            .build_cartesian_2d(g.x0..x1, g.y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let (lo, hi) = (DVec2::new(g.x0, g.y0), DVec2::new(x1, y1));
+        let mut chart = plane_chart(&left, self.title, 16, lo, hi)?;
         let scale = Scale::of(map);
         let empty = RGBColor(225, 225, 225);
         chart

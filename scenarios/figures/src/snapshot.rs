@@ -130,19 +130,7 @@ impl Figure for SnapshotFigure<'_> {
             title.push_str(&format!("; {}", h.label));
         }
         let (left, right) = root.split_horizontally(plot_px + 60);
-        let mut chart = ChartBuilder::on(&left)
-            .caption(&title, (FONT, 20))
-            .margin(10)
-            .x_label_area_size(30)
-            .y_label_area_size(40)
-            .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .disable_mesh()
-            .label_style((FONT, 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let mut chart = plane_chart(&left, &title, 20, lo, hi)?;
         let (px, _) = chart.plotting_area().get_pixel_range();
         let per_unit = (px.end - px.start) as f64 / (hi.x - lo.x);
         let radius = |r: f64| ((r * per_unit).round() as i32).max(1);
@@ -183,6 +171,31 @@ impl Figure for SnapshotFigure<'_> {
         }
         colour_bar(&right, scale, colouring)
     }
+}
+
+/// The frame of a picture of the plane from `lo` to `hi` (snapshots,
+/// maps): a caption of `caption` points, axes, no grid.
+pub(crate) fn plane_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    title: &str,
+    caption: u32,
+    lo: DVec2,
+    hi: DVec2,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, caption))
+        .margin(10)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(lo.x..hi.x, lo.y..hi.y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style((FONT, 14))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
 }
 
 /// Draws every boundary's outline ([`discflow_core::Boundary::outline`])
