@@ -552,3 +552,37 @@ fn the_fields_study_maps_each_height_and_their_difference_per_alpha() {
     }
     assert!(out.path().join("fields-area-fraction-3.png").is_file());
 }
+
+#[test]
+fn md_fields_give_velocities_and_no_trial_statistics() {
+    // soft discs: the velocity is the displacement between samples over
+    // their time; there are no trial moves, so no acceptance and no n_hit
+    let out = run(
+        "snapshot/small-md-hopper.toml",
+        &["observers=[{type=\"FlowRate\"}, {type=\"Fields\", bin=1.0}]"],
+    );
+    let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let f = &summary["points"][0]["observers"]["Fields"];
+    assert_eq!(f["replicas"], 2);
+    let values = |name: &str| -> Vec<f64> {
+        f[name]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|v| v.as_f64())
+            .collect()
+    };
+    assert!(values("acceptance").is_empty() && values("n_hit").is_empty());
+    assert!(!values("area_fraction").is_empty());
+    // the discs fall through the orifice, none faster on average than a
+    // free fall from twice the hopper's height (ShiftUp puts them back
+    // above its top) would make them
+    let vy = values("vy");
+    assert!(vy.iter().any(|v| *v < -0.1), "no bin flows down");
+    let free_fall = (2.0 * 1e-3 * 60.0f64).sqrt();
+    assert!(
+        vy.iter().all(|v| v.abs() < free_fall),
+        "a bin faster than free fall"
+    );
+}
