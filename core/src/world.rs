@@ -86,6 +86,10 @@ impl World {
     /// current trial's work. A hint: it changes no result.
     #[inline(always)]
     pub fn prefetch(&self, i: usize) {
+        // a scene without pieces (a periodic box) has no list to fetch
+        if !self.scene.has_pieces() {
+            return;
+        }
         if let Some(cell) = self.grid.home_cell_of(i) {
             self.scene.prefetch_cell(cell);
         }
