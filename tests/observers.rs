@@ -18,6 +18,12 @@ fn run_with(file: &str, extra: &[&str], check: Option<u64>) -> tempfile::TempDir
         .join(file);
     let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
     let study = Study::load_file(&path, &overrides).unwrap_or_else(|e| panic!("{e}"));
+    run_study(&study, check).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs `study`, figures and all, into a temporary folder, with invariant
+/// checks every `check` steps when given; the run's error as text.
+fn run_study(study: &Study, check: Option<u64>) -> Result<tempfile::TempDir, String> {
     let out = tempfile::tempdir().unwrap();
     let opts = RunOptions {
         progress: ProgressMode::Quiet,
@@ -25,8 +31,8 @@ fn run_with(file: &str, extra: &[&str], check: Option<u64>) -> tempfile::TempDir
         check_every: check,
         ..RunOptions::new(out.path())
     };
-    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
-    out
+    runner::run(study, &opts).map_err(|e| e.to_string())?;
+    Ok(out)
 }
 
 fn small_hopper(extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
@@ -276,12 +282,7 @@ fn clogging_refuses_a_run_that_drops_its_clogged_replicas() {
         .join("scenarios/snapshot/small-hopper.toml");
     let set = Override::parse("observers=[{type=\"Clogging\", clog_time=200.0}]").unwrap();
     let study = Study::load_file(&path, &[set]).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        progress: ProgressMode::Quiet,
-        ..RunOptions::new(out.path())
-    };
-    let err = runner::run(&study, &opts).unwrap_err().to_string();
+    let err = run_study(&study, None).unwrap_err();
     assert!(
         err.contains("observer Clogging combines every replica, so the run must keep the clogged ones: set run.clog_time = inf"),
         "{err}"
@@ -362,13 +363,7 @@ fn a_kick_breaks_md_clogs() {
 fn run_text(text: &str, extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
     let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();
     let study = Study::load_text("fields.toml", text, &overrides).unwrap_or_else(|e| panic!("{e}"));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        progress: ProgressMode::Quiet,
-        figures: Some(discflow::figures::draw),
-        ..RunOptions::new(out.path())
-    };
-    runner::run(&study, &opts).unwrap_or_else(|e| panic!("{e}"));
+    let out = run_study(&study, None).unwrap_or_else(|e| panic!("{e}"));
     let text = std::fs::read_to_string(out.path().join("summary.json")).unwrap();
     (out, serde_json::from_str(&text).unwrap())
 }
@@ -480,12 +475,7 @@ fn fields_keep_every_discs_area_in_plain_bins_and_under_a_kernel() {
 fn fields_refuse_more_bins_than_they_can_hold() {
     let overrides = [Override::parse("observers.0.bin=0.001").unwrap()];
     let study = Study::load_text("fields.toml", SETTLING_BOX, &overrides).unwrap();
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        progress: ProgressMode::Quiet,
-        ..RunOptions::new(out.path())
-    };
-    let e = runner::run(&study, &opts).unwrap_err().to_string();
+    let e = run_study(&study, None).unwrap_err();
     assert!(
         e.contains("observer Fields: 28000 × 48000 bins of side 0.001 over [-14, -4, 14, 44]: expected between 1 and 4000000 bins"),
         "{e}"

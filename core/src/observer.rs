@@ -151,6 +151,15 @@ pub trait Observer: Debug + Send + Sync + dyn_clone::DynClone {
 
 dyn_clone::clone_trait_object!(Observer);
 
+/// The replica results [`Observer::merge`] receives, read as the
+/// observer's result type `T`; a result that is not a `T` is left out.
+pub fn results_of<T: serde::de::DeserializeOwned>(results: &[serde_json::Value]) -> Vec<T> {
+    results
+        .iter()
+        .filter_map(|v| T::deserialize(v).ok())
+        .collect()
+}
+
 /// The keys of a scenario's observers in result files, from their type
 /// names in scenario order: the type name, and `Name_2`, `Name_3`, ... for
 /// further observers of the same type. The replica files and the summary

@@ -87,17 +87,18 @@ impl Particles {
     /// An accepted move: `n_no_hit += 1`, `n_hit = 0`.
     #[inline(always)]
     pub fn record_accepted(&mut self, i: usize) {
-        self.streak[i] = self.streak[i].max(0) + 1;
+        self.record(i, true);
     }
 
     /// A rejected move: `n_hit -= 1`, `n_no_hit = 0`.
     #[inline(always)]
     pub fn record_rejected(&mut self, i: usize) {
-        self.streak[i] = self.streak[i].min(0) - 1;
+        self.record(i, false);
     }
 
-    /// [`Particles::record_accepted`] or [`Particles::record_rejected`],
-    /// chosen without a branch on `accepted`.
+    /// The outcome of a trial move of particle `i`: an accepted one
+    /// `n_no_hit += 1`, `n_hit = 0`; a rejected one `n_hit -= 1`,
+    /// `n_no_hit = 0`; chosen without a branch on `accepted`.
     #[inline(always)]
     pub fn record(&mut self, i: usize, accepted: bool) {
         let s = self.streak[i];

@@ -159,15 +159,7 @@ impl World {
     /// the periodic wrap nor a second cell lookup.
     #[inline(always)]
     pub fn apply(&mut self, trial: &Trial) {
-        let (i, p) = (trial.particle(), trial.to());
-        debug_assert_eq!(trial.cell, self.grid.layout().raw_coords(p));
-        match self.grid.layout().interior_index(trial.cell) {
-            Some(cell) => {
-                self.particles.position[i] = p;
-                self.grid.relocate_to_cell(i, p, cell);
-            }
-            None => self.move_to(i, p),
-        }
+        self.place(trial, true);
     }
 
     /// Ends a trial: applies it if `accepted` (as [`World::apply`]) and
@@ -178,9 +170,18 @@ impl World {
     /// would throw away the start it has made on the next trial.
     #[inline(always)]
     pub fn settle(&mut self, trial: &Trial, accepted: bool) {
+        self.particles.record(trial.particle(), accepted);
+        self.place(trial, accepted);
+    }
+
+    /// The trial's particle at its trial position if `accepted`, at its
+    /// own otherwise (written back, without a branch, well inside the
+    /// grid, where the target's cell is known and no wrap is needed).
+    #[inline(always)]
+    fn place(&mut self, trial: &Trial, accepted: bool) {
         use std::hint::select_unpredictable;
         let i = trial.particle();
-        self.particles.record(i, accepted);
+        debug_assert_eq!(trial.cell, self.grid.layout().raw_coords(trial.to()));
         match self.grid.layout().interior_index(trial.cell) {
             Some(cell) => {
                 let cell = select_unpredictable(accepted, cell, self.grid.home_cell(i));

@@ -364,10 +364,7 @@ impl Observer for Clogging {
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
-        let parsed: Vec<ClogReplica> = results
-            .iter()
-            .filter_map(|v| serde_json::from_value(v.clone()).ok())
-            .collect();
+        let parsed: Vec<ClogReplica> = discflow_core::observer::results_of(results);
         serde_json::to_value(summarise(&parsed)).ok()
     }
 

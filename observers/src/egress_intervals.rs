@@ -137,10 +137,7 @@ impl Observer for EgressIntervals {
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
-        let parsed: Vec<EgressIntervalsResult> = results
-            .iter()
-            .filter_map(|v| serde_json::from_value(v.clone()).ok())
-            .collect();
+        let parsed: Vec<EgressIntervalsResult> = discflow_core::observer::results_of(results);
         let histogram = Histogram::merge(parsed.iter().map(|r| &r.histogram));
         serde_json::to_value(EgressIntervalsResult {
             events: parsed.iter().map(|r| r.events).sum(),

@@ -102,17 +102,11 @@ pub struct FieldSums {
 
 impl FieldSums {
     fn zeros(n: usize) -> Self {
-        let z = vec![0.0; n];
-        Self {
-            area: z.clone(),
-            discs: z.clone(),
-            moved: z.clone(),
-            vx: z.clone(),
-            vy: z.clone(),
-            tried: z.clone(),
-            accepted: z.clone(),
-            n_hit: z,
+        let mut sums = Self::default();
+        for column in sums.columns_mut() {
+            *column = vec![0.0; n];
         }
+        sums
     }
 
     fn columns_mut(&mut self) -> [&mut Vec<f64>; 8] {
@@ -128,18 +122,21 @@ impl FieldSums {
         ]
     }
 
+    fn columns(&self) -> [&Vec<f64>; 8] {
+        [
+            &self.area,
+            &self.discs,
+            &self.moved,
+            &self.vx,
+            &self.vy,
+            &self.tried,
+            &self.accepted,
+            &self.n_hit,
+        ]
+    }
+
     fn add(&mut self, other: &FieldSums) {
-        let theirs = [
-            &other.area,
-            &other.discs,
-            &other.moved,
-            &other.vx,
-            &other.vy,
-            &other.tried,
-            &other.accepted,
-            &other.n_hit,
-        ];
-        for (mine, theirs) in self.columns_mut().into_iter().zip(theirs) {
+        for (mine, theirs) in self.columns_mut().into_iter().zip(other.columns()) {
             for (a, b) in mine.iter_mut().zip(theirs) {
                 *a += b;
             }
@@ -497,10 +494,7 @@ impl Observer for Fields {
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
-        let parsed: Vec<FieldsResult> = results
-            .iter()
-            .filter_map(|v| serde_json::from_value(v.clone()).ok())
-            .collect();
+        let parsed: Vec<FieldsResult> = discflow_core::observer::results_of(results);
         serde_json::to_value(FieldsResult::combine(&parsed)?).ok()
     }
 

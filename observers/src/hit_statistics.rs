@@ -135,10 +135,7 @@ impl Observer for HitStatistics {
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
-        let parsed: Vec<HitStatisticsResult> = results
-            .iter()
-            .filter_map(|v| serde_json::from_value(v.clone()).ok())
-            .collect();
+        let parsed: Vec<HitStatisticsResult> = discflow_core::observer::results_of(results);
         let histogram = Histogram::merge(parsed.iter().map(|r| &r.histogram));
         serde_json::to_value(HitStatisticsResult {
             below: parsed.first().and_then(|r| r.below),

@@ -82,10 +82,7 @@ impl Observer for HeightProfile {
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
-        let all: Vec<HeightProfileResult> = results
-            .iter()
-            .filter_map(|v| serde_json::from_value(v.clone()).ok())
-            .collect();
+        let all: Vec<HeightProfileResult> = discflow_core::observer::results_of(results);
         let first = all.first()?;
         let observed: u64 = all.iter().map(|r| r.observed).sum();
         let density = (0..first.density.len())
