@@ -72,9 +72,13 @@ fn two_observers_of_one_type_are_both_combined_with_their_own_files() {
     }
     let table = std::fs::read_to_string(out.path().join("ccdf-hits_2.csv")).unwrap();
     let mut lines = table.lines();
-    assert_eq!(lines.next(), Some("observers.0,observers.1,nu,p"));
+    assert_eq!(
+        lines.next(),
+        Some("observers.0,observers.1,nu,p,p_lower,p_upper")
+    );
+    // P(|n_hit| >= smallest) is 1 in every replica: a band of no width
     let first: Vec<&str> = lines.next().unwrap().rsplit(',').collect();
-    assert_eq!(first[0], "1.0", "P(|n_hit| >= smallest) is 1: {table}");
+    assert_eq!(first[..3], ["1.0", "1.0", "1.0"], "{table}");
 }
 
 #[test]
@@ -574,5 +578,87 @@ fn md_fields_give_velocities_and_no_trial_statistics() {
     assert!(
         vy.iter().all(|v| v.abs() < free_fall),
         "a bin faster than free fall"
+    );
+}
+
+/// 2048 hard discs at area fraction 0.45 in a periodic box (side 59.786573).
+const HARD_DISCS_045: &str = r#"
+name = "eos-045"
+seed = 5
+
+[[particles]]
+count = 2048
+diameter = 1.0
+
+[[boundaries]]
+type = "PeriodicBox"
+width = 59.786573
+height = 59.786573
+
+[placement]
+type = "Lattice"
+spacing = 1.2997081
+velocity = 0.0
+
+[model]
+type = "MonteCarlo"
+proposal = { type = "UniformDisc", radius = 0.3 }
+
+[run]
+warmup = 2000
+measure = 10000
+replicas = 8
+clog_time = inf
+
+[[observers]]
+type = "Pressure"
+"#;
+
+#[test]
+fn the_sdf_pressure_of_a_hard_disc_liquid_is_henderson_s() {
+    // Henderson's equation of state, Z = (1 + φ²/8) / (1 − φ)² = 3.3895 at
+    // φ = 0.45, is within 0.3% of simulations of the hard-disc liquid
+    // there (Liu's 2020 fit to them gives 3.3804). 8 replicas of 10,000
+    // cycles give Z to about 0.3%; the test allows 4 standard errors, and
+    // requires the precision, so that a wide error bar cannot pass it.
+    // (With 512 discs Z comes out about 1% lower: a finite-size effect.)
+    let (_out, summary) = run_text(HARD_DISCS_045, &[]);
+    let p = &summary["points"][0]["observers"]["Pressure"];
+    let side = 59.786573f64;
+    let phi = 2048.0 * std::f64::consts::FRAC_PI_4 / (side * side);
+    let henderson = (1.0 + phi * phi / 8.0) / (1.0 - phi).powi(2);
+    let (z, se) = (p["z"].as_f64().unwrap(), p["z_stderr"].as_f64().unwrap());
+    assert_eq!(p["replicas"], 8);
+    assert_eq!(p["overlaps"], 0);
+    assert!(se < 0.005 * z, "Z = {z} ± {se}: not precise enough to test");
+    assert!(
+        (z - henderson).abs() < 4.0 * se,
+        "Z = {z} ± {se}, Henderson {henderson}: {:.1} standard errors apart",
+        (z - henderson) / se
+    );
+    // beta P = rho Z, and the pooled s(x) starts near s(0+) = 4 (Z − 1)
+    let rho = p["density"].as_f64().unwrap();
+    assert!((rho - 2048.0 / (side * side)).abs() < 1e-12);
+    assert!((p["beta_p"].as_f64().unwrap() - rho * z).abs() < 1e-9 * z);
+    let s = p["sdf"]["s"].as_array().unwrap();
+    let near: f64 = s[..20].iter().map(|v| v.as_f64().unwrap()).sum::<f64>() / 20.0;
+    assert!(
+        (near / (4.0 * (z - 1.0)) - 1.0).abs() < 0.05,
+        "s near 0: {near}"
+    );
+}
+
+#[test]
+fn the_sdf_pressure_refuses_a_hopper() {
+    let study = Study::load_file(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/snapshot/small-hopper.toml"),
+        &[Override::parse("observers.0={type=\"Pressure\"}").unwrap()],
+    )
+    .unwrap();
+    let err = run_study(&study, None).unwrap_err();
+    assert!(
+        err.ends_with("observer Pressure needs a periodic box (boundaries = [{ type = \"PeriodicBox\", ... }]): the pressure of discs against walls is not in the SDF"),
+        "{err}"
     );
 }

@@ -309,6 +309,18 @@ fn cell_lists_agree_with_brute_force_boundaries() {
 }
 
 #[test]
+fn a_lattice_that_fills_a_periodic_box_leaves_no_pair_across_its_edges() {
+    // 128 sites of spacing 1.0607602 span 135.777 of a side 135.7773: the
+    // 129th site of a row sits 3e-5 from the first, across the edge
+    let loaded = load(
+        include_str!("../scenarios/studies/eos-hard-discs-0698.toml"),
+        &["particles.0.count=16384"],
+    );
+    let engine = replica::engine(&loaded, 0).unwrap();
+    check_world(&engine.world, 16384);
+}
+
+#[test]
 #[allow(clippy::needless_range_loop)]
 fn periodic_hard_discs_never_overlap_across_the_edges() {
     let loaded = load(include_str!("../scenarios/bench/hard-disc-070.toml"), &[]);

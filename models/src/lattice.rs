@@ -65,12 +65,22 @@ impl Placement for Lattice {
             ((region.min.x - container.centre_x) / a).floor() as i64,
             ((region.max.x - container.centre_x) / a).ceil() as i64,
         );
+        // In a periodic box the last site of a row, or the last row, may
+        // come within a diameter of the first across the edge: such a site
+        // is skipped (the sites are placed together, after this loop, so no
+        // overlap test between them would see it).
+        let period = world.scene().periodic().map(|b| b.max - b.min);
+        let too_close = |along: f64, side: Option<f64>| side.is_some_and(|l| along > l - dmax);
         let mut sites = Vec::with_capacity(n);
-        let mut y = region.max.y - r;
-        'rows: while y >= region.min.y {
+        let top = region.max.y - r;
+        let mut y = top;
+        'rows: while y >= region.min.y && !too_close(top - y, period.map(|p| p.y)) {
+            let mut first_x = None;
             for k in kx0..=kx1 {
                 let p = DVec2::new(container.centre_x + k as f64 * a, y);
-                if world.scene().contains(p) && !world.disc_overlaps(p, r, u32::MAX) {
+                let wraps = first_x.is_some_and(|f: f64| too_close(p.x - f, period.map(|p| p.x)));
+                if world.scene().contains(p) && !wraps && !world.disc_overlaps(p, r, u32::MAX) {
+                    first_x.get_or_insert(p.x);
                     sites.push(p);
                     if sites.len() == n {
                         break 'rows;

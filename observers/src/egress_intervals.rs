@@ -5,7 +5,7 @@ use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
 use discflow_core::{Error, Event, Observer, PluginInfo, PluginKind, Result, World, inventory};
 use serde::{Deserialize, Serialize};
 
-use crate::histogram::{Ccdf, Histogram};
+use crate::histogram::{Ccdf, CcdfBand, Histogram};
 
 /// The time lapse `Δt` between consecutive egress events, in steps (cycles
 /// in Monte Carlo, time steps in MD), and its complementary distribution
@@ -43,16 +43,22 @@ pub struct EgressIntervalsResult {
     pub histogram: Histogram,
     /// `P(Δt >= tau)`: `x` is tau.
     pub ccdf: Ccdf,
+    /// Its 95% band from the spread across the replicas (one replica: the
+    /// line itself).
+    #[serde(default)]
+    pub band: CcdfBand,
 }
 
 impl EgressIntervals {
     /// What was measured so far.
     pub fn result(&self) -> EgressIntervalsResult {
         let histogram = Histogram::from_samples(&self.intervals);
+        let ccdf = histogram.ccdf();
         EgressIntervalsResult {
             events: self.events,
             multi_egress_events: self.multi,
-            ccdf: histogram.ccdf(),
+            band: CcdfBand::line(&ccdf),
+            ccdf,
             histogram,
         }
     }
@@ -119,9 +125,11 @@ impl Observer for EgressIntervals {
             title: "P(Δt ≥ τ)".into(),
             x: Axis::log("τ ({steps})"),
             y: Axis::log("P(Δt ≥ τ)"),
-            plot: Plot::Lines {
+            plot: Plot::Band {
                 x: "/ccdf/x".into(),
                 y: "/ccdf/p".into(),
+                lower: "/band/lower".into(),
+                upper: "/band/upper".into(),
             },
         }]
     }
@@ -132,17 +140,22 @@ impl Observer for EgressIntervals {
             columns: vec![
                 ("tau".into(), "/ccdf/x".into()),
                 ("p".into(), "/ccdf/p".into()),
+                ("p_lower".into(), "/band/lower".into()),
+                ("p_upper".into(), "/band/upper".into()),
             ],
         }]
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
         let parsed: Vec<EgressIntervalsResult> = discflow_core::observer::results_of(results);
-        let histogram = Histogram::merge(parsed.iter().map(|r| &r.histogram));
+        let each: Vec<&Histogram> = parsed.iter().map(|r| &r.histogram).collect();
+        let histogram = Histogram::merge(each.iter().copied());
+        let ccdf = histogram.ccdf();
         serde_json::to_value(EgressIntervalsResult {
             events: parsed.iter().map(|r| r.events).sum(),
             multi_egress_events: parsed.iter().map(|r| r.multi_egress_events).sum(),
-            ccdf: histogram.ccdf(),
+            band: CcdfBand::across(&ccdf, &each),
+            ccdf,
             histogram,
         })
         .ok()

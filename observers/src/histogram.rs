@@ -21,7 +21,65 @@ pub struct Ccdf {
     pub p: Vec<f64>,
 }
 
+/// A band about a point's pooled [`Ccdf`] from the spread of its
+/// replicas' own: at each `x`, the pooled `P(X >= x)` ± 1.96 standard
+/// errors of the replicas' `P_r(X >= x)`, clamped to [0, 1]. With one
+/// replica the band is the line itself.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct CcdfBand {
+    /// Lower edge, at the pooled CCDF's `x`.
+    pub lower: Vec<f64>,
+    /// Upper edge.
+    pub upper: Vec<f64>,
+}
+
+impl CcdfBand {
+    /// The band about `pooled` from the replicas' histograms.
+    pub fn across(pooled: &Ccdf, replicas: &[&Histogram]) -> Self {
+        let each: Vec<Vec<f64>> = replicas.iter().map(|h| h.ccdf_at(&pooled.x)).collect();
+        let (lower, upper) = pooled
+            .p
+            .iter()
+            .enumerate()
+            .map(|(k, &p)| {
+                let at: Vec<f64> = each.iter().map(|c| c[k]).collect();
+                let se = crate::stats::mean_stderr(&at).1.unwrap_or(0.0);
+                ((p - 1.96 * se).max(0.0), (p + 1.96 * se).min(1.0))
+            })
+            .unzip();
+        CcdfBand { lower, upper }
+    }
+
+    /// The band of a single replica: its line.
+    pub fn line(ccdf: &Ccdf) -> Self {
+        CcdfBand {
+            lower: ccdf.p.clone(),
+            upper: ccdf.p.clone(),
+        }
+    }
+}
+
 impl Histogram {
+    /// `P(X >= x)` at each `x` of `at` (increasing); 0 everywhere for an
+    /// empty histogram.
+    pub fn ccdf_at(&self, at: &[u64]) -> Vec<f64> {
+        let total = self.total();
+        if total == 0 {
+            return vec![0.0; at.len()];
+        }
+        // samples below x, found by walking both in increasing order
+        let (mut below, mut k) = (0u64, 0);
+        at.iter()
+            .map(|&x| {
+                while k < self.value.len() && self.value[k] < x {
+                    below += self.count[k];
+                    k += 1;
+                }
+                (total - below) as f64 / total as f64
+            })
+            .collect()
+    }
+
     /// From dense counts: `dense[v]` samples of value `v`.
     pub fn from_dense(dense: &[u64]) -> Self {
         let mut h = Histogram::default();
@@ -121,5 +179,22 @@ mod tests {
             }
         );
         assert_eq!(Histogram::default().ccdf(), Ccdf::default());
+    }
+
+    #[test]
+    fn band_from_the_replicas_spread() {
+        // replica a: 1, 3 (P(>=2) = 1/2); replica b: 1, 1 (P(>=2) = 0)
+        let a = Histogram::from_samples(&[1, 3]);
+        let b = Histogram::from_samples(&[1, 1]);
+        assert_eq!(a.ccdf_at(&[0, 1, 2, 3, 4]), vec![1.0, 1.0, 0.5, 0.5, 0.0]);
+        let pooled = Histogram::merge([&a, &b]).ccdf();
+        assert_eq!(pooled.x, vec![1, 3]);
+        let band = CcdfBand::across(&pooled, &[&a, &b]);
+        // at x = 1 both replicas say 1: no width; at x = 3, 1/2 and 0:
+        // stderr 1/4, pooled 1/4, so [0, 1/4 + 1.96/4]
+        assert_eq!((band.lower[0], band.upper[0]), (1.0, 1.0));
+        assert_eq!(band.lower[1], 0.0);
+        assert!((band.upper[1] - (0.25 + 1.96 * 0.25)).abs() < 1e-15);
+        assert_eq!(CcdfBand::line(&pooled).upper, pooled.p);
     }
 }

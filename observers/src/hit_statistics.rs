@@ -9,7 +9,7 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use crate::egress_intervals::to_json;
-use crate::histogram::{Ccdf, Histogram};
+use crate::histogram::{Ccdf, CcdfBand, Histogram};
 
 /// `|n_hit|` of every particle whose centre is below `below` (default: the
 /// centre height of the first obstacle — the first boundary that is not the
@@ -48,6 +48,10 @@ pub struct HitStatisticsResult {
     pub histogram: Histogram,
     /// `P(|n_hit| >= nu)`: `x` is nu.
     pub ccdf: Ccdf,
+    /// Its 95% band from the spread across the replicas (one replica: the
+    /// line itself).
+    #[serde(default)]
+    pub band: CcdfBand,
 }
 
 #[typetag::serde]
@@ -100,11 +104,13 @@ impl Observer for HitStatistics {
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
         let histogram = Histogram::from_dense(&self.dense);
+        let ccdf = histogram.ccdf();
         to_json(
             HitStatisticsResult {
                 below: self.threshold,
                 samples: histogram.total(),
-                ccdf: histogram.ccdf(),
+                band: CcdfBand::line(&ccdf),
+                ccdf,
                 histogram,
             },
             plan,
@@ -117,9 +123,11 @@ impl Observer for HitStatistics {
             title: "P(|n_hit| ≥ ν)".into(),
             x: Axis::log("ν"),
             y: Axis::log("P(|n_hit| ≥ ν)"),
-            plot: Plot::Lines {
+            plot: Plot::Band {
                 x: "/ccdf/x".into(),
                 y: "/ccdf/p".into(),
+                lower: "/band/lower".into(),
+                upper: "/band/upper".into(),
             },
         }]
     }
@@ -130,17 +138,22 @@ impl Observer for HitStatistics {
             columns: vec![
                 ("nu".into(), "/ccdf/x".into()),
                 ("p".into(), "/ccdf/p".into()),
+                ("p_lower".into(), "/band/lower".into()),
+                ("p_upper".into(), "/band/upper".into()),
             ],
         }]
     }
 
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
         let parsed: Vec<HitStatisticsResult> = discflow_core::observer::results_of(results);
-        let histogram = Histogram::merge(parsed.iter().map(|r| &r.histogram));
+        let each: Vec<&Histogram> = parsed.iter().map(|r| &r.histogram).collect();
+        let histogram = Histogram::merge(each.iter().copied());
+        let ccdf = histogram.ccdf();
         serde_json::to_value(HitStatisticsResult {
             below: parsed.first().and_then(|r| r.below),
             samples: histogram.total(),
-            ccdf: histogram.ccdf(),
+            band: CcdfBand::across(&ccdf, &each),
+            ccdf,
             histogram,
         })
         .ok()

@@ -15,6 +15,8 @@
 //!   another's, in standard errors too;
 //! - [`BeverlooFit`] (a study analysis): Beverloo's law fitted to the flow
 //!   rate against the orifice width;
+//! - [`Pressure`]: the pressure of hard discs in a periodic box, from the
+//!   scale distribution function;
 //! - [`Trajectory`]: frames in extended XYZ or GSD for OVITO and freud, or to
 //!   start another run.
 
@@ -29,6 +31,7 @@ pub mod flow_rate;
 pub mod frame_file;
 pub mod histogram;
 pub mod hit_statistics;
+pub mod pressure;
 pub mod stats;
 pub mod survival;
 mod swept;
@@ -40,6 +43,7 @@ pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use field_difference::FieldDifference;
 pub use fields::{Fields, FieldsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
-pub use histogram::{Ccdf, Histogram};
+pub use histogram::{Ccdf, CcdfBand, Histogram};
 pub use hit_statistics::{HitStatistics, HitStatisticsResult};
+pub use pressure::{Pressure, PressureResult};
 pub use trajectory::{Trajectory, TrajectoryResult};

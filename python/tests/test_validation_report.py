@@ -1,0 +1,94 @@
+"""validation/report.py: VALIDATION.md agrees with the committed data, and
+the verdicts follow the numbers."""
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def load_report():
+    spec = importlib.util.spec_from_file_location("report", ROOT / "validation" / "report.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_validation_md_agrees_with_the_committed_data():
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "validation" / "report.py"), "--check"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def point(alpha, height, ratio, se, jo=0.05, replicas=8, clogged=0, egress=5000):
+    """A Fig. 3 point whose J_a/J_o is `ratio`, with replicas whose egress
+    counts are steady (no over-dispersion)."""
+    flow = ratio * jo
+    return {
+        "params": {"boundaries.1.height": height, "model.proposal.alpha": alpha},
+        "runs": replicas,
+        "clogged": clogged,
+        "flow_rate": {"mean": flow, "stderr": se * jo},
+        "normalized": {"mean": ratio, "stderr": se},
+        "reference": 0 if alpha < 0.3 else 1,
+        "replicas": [
+            {"egress": egress + (k % 2), "flow_rate": flow, "clogged": k < clogged}
+            for k in range(replicas)
+        ],
+    }
+
+
+def write_study(folder, points):
+    folder.mkdir(parents=True)
+    refs = [{"flow_rate": {"mean": 0.05, "stderr": 0.0001}, "replicas": []} for _ in range(2)]
+    (folder / "summary.json").write_text(json.dumps({"points": points, "references": refs}))
+    (folder / "run.json").write_text(
+        json.dumps({"provenance": {"commit": "abcdef0123", "finished": "2026-12-16T00:00:00Z", "threads": 2}})
+    )
+
+
+def test_verdicts_follow_the_numbers(tmp_path):
+    report = load_report()
+    heights = [12.0, 13.0, 13.5, 14.0, 15.0, 16.0, 20.0]
+    # α = 0.128: up to 1.05 at 13.5, down to 1.00 (a peak above 1, falling
+    # by 25 of its standard errors); α = 0.439: rising throughout
+    peaked = [0.9, 1.02, 1.05, 1.03, 1.0, 1.0, 1.0]
+    rising = [0.8, 0.85, 0.9, 0.95, 0.98, 1.0, 1.0]
+    points = [point(0.128, h, r, 0.002) for h, r in zip(heights, peaked)]
+    points += [point(0.439, h, r, 0.002, clogged=4 if h == 12.0 else 0) for h, r in zip(heights, rising)]
+    write_study(tmp_path / report.FIG3, points)
+    report.VALIDATION = tmp_path
+    verdicts = {claim: (number, verdict) for claim, number, verdict in report.fig3_verdicts(report.fig3_curves(report.study(report.FIG3)))}
+    assert verdicts["α = 0.128: local peak **above** 1"][1] == "reproduced"
+    assert verdicts["α = 0.439: no peak, `J_a/J_o` increasing in H/d"][1] == "reproduced"
+    # clogged 4/56 at 0.439 against 0/56 at 0.128: not "worse at weaker driving"
+    assert verdicts["clogging is worse at weaker driving"][1] == "not reproduced"
+    # the point where half the replicas clogged is shown but not used
+    table = report.block_fig3()
+    assert "| 12 | 0.900 ± 0.002 | — (4/8 clogged) |" in table, table
+
+    # the same curve within its errors of flat: no peak
+    flat = [point(0.128, h, 1.0 + 0.001 * (k % 2), 0.002) for k, h in enumerate(heights)]
+    write_study(tmp_path / "flat" / report.FIG3, flat)
+    report.VALIDATION = tmp_path / "flat"
+    verdicts = report.fig3_verdicts(report.fig3_curves(report.study(report.FIG3)))
+    assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == ["not reproduced"]
+
+
+def test_check_fails_when_the_document_drifts(tmp_path):
+    report = load_report()
+    doc = tmp_path / "VALIDATION.md"
+    text = (ROOT / "VALIDATION.md").read_text()
+    drifted = text.replace("<!-- report: eos -->\n", "<!-- report: eos -->\n| a number typed by hand |\n", 1)
+    assert drifted != text
+    doc.write_text(drifted)
+    report.DOCUMENT = doc
+    assert report.main(["report.py", "--check"]) == 1
+    assert report.main(["report.py", "--write"]) == 0
+    assert doc.read_text() == text

@@ -1,0 +1,464 @@
+#!/usr/bin/env python3
+"""Regenerate VALIDATION.md's tables from the committed results in validation/.
+
+VALIDATION.md holds generated blocks between two markers:
+
+    <!-- report: NAME -->
+    ...
+    <!-- end report: NAME -->
+
+Each NAME is a function below that reads the folders under validation/ and
+returns the block's markdown. Prose outside the blocks is written by hand;
+numbers inside them come only from data.
+
+    python3 validation/report.py            show which blocks differ
+    python3 validation/report.py --write    rewrite the blocks in place
+    python3 validation/report.py --check    exit 1 if a block differs (CI)
+    python3 validation/report.py --figures  also redraw each finished
+                                            folder's figures (discflow plot;
+                                            DISCFLOW names the binary)
+
+A study's folder is finished when it holds summary.json (validation/campaign
+copies it there at the end of a run). A block whose folder is not finished
+says so, so the document never shows numbers that are not in the repository.
+
+Standard library only: CI runs it with a bare python3.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+VALIDATION = ROOT / "validation"
+DOCUMENT = ROOT / "VALIDATION.md"
+
+# A difference is called real at this many standard errors, when one
+# comparison is made ...
+Z_ONE = 2.0
+# ... and at this many when it is the largest of many (a drop anywhere along
+# a curve of 20 heights: about 190 pairs).
+Z_MANY = 3.0
+
+
+# ---------------------------------------------------------------- reading
+
+
+class Study:
+    """One finished folder: its summary and the provenance of its run."""
+
+    def __init__(self, name: str):
+        self.name = name
+        folder = VALIDATION / name
+        self.summary = json.loads((folder / "summary.json").read_text())
+        self.run = json.loads((folder / "run.json").read_text())
+
+    @property
+    def commit(self) -> str:
+        return self.run["provenance"]["commit"][:7]
+
+    @property
+    def date(self) -> str:
+        return self.run["provenance"]["finished"][:10]
+
+    def provenance(self) -> str:
+        replicas = sum(len(p["replicas"]) for p in self.summary["points"])
+        replicas += sum(len(r.get("replicas", [])) for r in self.summary.get("references", []))
+        for p in self.summary["points"]:
+            for c in p.get("companions", {}).values():
+                replicas += len(c.get("replicas", []))
+        return (
+            f"`validation/{self.name}/`: run on {self.date} at commit {self.commit}, "
+            f"{replicas} replicas ({self.run['provenance']['threads']} threads)."
+        )
+
+
+def study(name: str) -> Study | None:
+    return Study(name) if (VALIDATION / name / "summary.json").is_file() else None
+
+
+def pending(name: str) -> str:
+    args = VALIDATION / name / "args"
+    how = f"`validation/campaign run {name}`" if args.is_file() else f"see `validation/{name}/`"
+    return f"*Not run yet: `validation/{name}/` holds no results ({how}).*"
+
+
+# ---------------------------------------------------------------- numbers
+
+
+def fmt(mean: float, se: float, digits: int = 3) -> str:
+    return f"{mean:.{digits}f} ± {se:.{digits}f}"
+
+
+def z_diff(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """(a − b) in standard errors, a and b independent (mean, se) pairs."""
+    se = math.hypot(a[1], b[1])
+    return (a[0] - b[0]) / se if se > 0 else math.copysign(math.inf, a[0] - b[0])
+
+
+def mean_se(point: dict, key: str) -> tuple[float, float]:
+    v = point[key]
+    return v["mean"], v["stderr"]
+
+
+def dispersion(point: dict) -> float:
+    """Variance of the flowing replicas' egress counts over their mean.
+
+    About 1 or less for a steady flow (egress is at most Poisson-like); far
+    above it, the replicas flow at different rates: a bimodal point, whose
+    standard error does not describe a Gaussian spread.
+    """
+    counts = [r["egress"] for r in point["replicas"] if not r["clogged"]]
+    if len(counts) < 2:
+        return math.nan
+    m = sum(counts) / len(counts)
+    var = sum((c - m) ** 2 for c in counts) / (len(counts) - 1)
+    return var / m if m > 0 else math.nan
+
+
+# ---------------------------------------------------------------- Fig. 3
+
+FIG3 = "fig3-driving-strength"
+HEIGHT = "boundaries.1.height"
+ALPHA = "model.proposal.alpha"
+DISPERSED = 4.0  # dispersion above which a point's replicas are listed
+
+
+class Curve:
+    """J_a/J_o against H at one α, with its clogged and bimodal points."""
+
+    def __init__(self, alpha: float, points: list[dict], reference: dict):
+        self.alpha = alpha
+        self.points = sorted(points, key=lambda p: p["params"][HEIGHT])
+        self.reference = reference
+
+    def usable(self) -> list[dict]:
+        """Points where most replicas flowed: the ones verdicts use."""
+        return [p for p in self.points if p["runs"] - p["clogged"] > p["runs"] / 2]
+
+    def peak(self) -> dict | None:
+        window = [p for p in self.usable() if 12.5 <= p["params"][HEIGHT] <= 15.0]
+        return max(window, key=lambda p: p["normalized"]["mean"]) if window else None
+
+    def largest_drop(self, after: float = -math.inf) -> tuple[float, dict, dict] | None:
+        """The largest fall of J_a from a height to a higher one, in standard
+        errors of J_a alone (J_o is common to both and cancels)."""
+        best = None
+        pts = [p for p in self.usable() if p["params"][HEIGHT] >= after]
+        for i, a in enumerate(pts):
+            for b in pts[i + 1 :]:
+                z = z_diff(mean_se(a, "flow_rate"), mean_se(b, "flow_rate"))
+                if best is None or z > best[0]:
+                    best = (z, a, b)
+        return best
+
+    def clogged(self) -> tuple[int, int]:
+        return sum(p["clogged"] for p in self.points), sum(p["runs"] for p in self.points)
+
+
+def fig3_curves(s: Study) -> list[Curve]:
+    refs = s.summary["references"]
+    by_alpha: dict[float, list[dict]] = {}
+    for p in s.summary["points"]:
+        by_alpha.setdefault(p["params"][ALPHA], []).append(p)
+    return [Curve(a, pts, refs[pts[0]["reference"]]) for a, pts in sorted(by_alpha.items())]
+
+
+def fig3_table(curves: list[Curve]) -> str:
+    heights = [p["params"][HEIGHT] for p in curves[0].points]
+    head = "| H/d | " + " | ".join(f"α = {c.alpha}" for c in curves) + " |"
+    rows = [head, "|---|" + "---|" * len(curves)]
+    for i, h in enumerate(heights):
+        cells = []
+        for c in curves:
+            p = c.points[i]
+            clog = f" ({p['clogged']}/{p['runs']} clogged)" if p["clogged"] else ""
+            if p not in c.usable():
+                cells.append(f"—{clog}")
+            else:
+                mark = " ‡" if dispersion(p) > DISPERSED else ""
+                cells.append(fmt(*mean_se(p, "normalized")) + mark + clog)
+        rows.append(f"| {h:g} | " + " | ".join(cells) + " |")
+    jo = [fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves]
+    rows.append("| `J_o` | " + " | ".join(jo) + " |")
+    return "\n".join(rows)
+
+
+def fig3_peaks(curves: list[Curve]) -> str:
+    rows = [
+        "| α | peak H/d (12.5–15) | peak `J_a/J_o` | peak − 1 (SE) | largest later fall of `J_a` (SE) | clogged replicas |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in curves:
+        pk = c.peak()
+        clogged, runs = c.clogged()
+        if pk is None:
+            rows.append(f"| {c.alpha} | — | — | — | — | {clogged}/{runs} |")
+            continue
+        r = mean_se(pk, "normalized")
+        drop = c.largest_drop(after=pk["params"][HEIGHT])
+        fall = f"{drop[0]:.1f} ({drop[1]['params'][HEIGHT]:g} → {drop[2]['params'][HEIGHT]:g})" if drop else "—"
+        rows.append(
+            f"| {c.alpha} | {pk['params'][HEIGHT]:g} | {fmt(*r)} | {(r[0] - 1) / r[1]:+.1f} | {fall} | {clogged}/{runs} |"
+        )
+    return "\n".join(rows)
+
+
+def has_local_peak(c: Curve) -> bool:
+    pk = c.peak()
+    if pk is None:
+        return False
+    drop = c.largest_drop(after=pk["params"][HEIGHT])
+    return drop is not None and drop[0] > Z_MANY
+
+
+def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
+    """(the paper's claim, discflow's number, verdict) for Fig. 3's sentences."""
+    by = {c.alpha: c for c in curves}
+    out = []
+
+    def peak_value(c):
+        return mean_se(c.peak(), "normalized")
+
+    for alphas, claim, want in [
+        ((0.062, 0.083), "mild local peak **below** 1 near H/d = 13.5", "below"),
+        ((0.128, 0.222), "local peak **above** 1", "above"),
+    ]:
+        for a in alphas:
+            c = by.get(a)
+            if c is None or c.peak() is None:
+                continue
+            r = peak_value(c)
+            z = (r[0] - 1) / r[1]
+            local = has_local_peak(c)
+            side = "below" if z < -Z_ONE else "above" if z > Z_ONE else "at"
+            ok = local and side == want
+            number = f"max {fmt(*r)} at {c.peak()['params'][HEIGHT]:g} ({z:+.1f} SE from 1); " + (
+                "falls after it" if local else "no significant fall after it"
+            )
+            out.append((f"α = {a}: {claim}", number, "reproduced" if ok else "not reproduced"))
+    c333, others = by.get(0.333), [by[a] for a in (0.128, 0.222) if a in by]
+    if c333 is not None and c333.peak() is not None and others:
+        zs = [z_diff(peak_value(c333), peak_value(o)) for o in others]
+        number = f"peak {fmt(*peak_value(c333))}; against 0.128, 0.222: " + ", ".join(f"{z:+.1f} SE" for z in zs)
+        ok = has_local_peak(c333) and all(z < -Z_ONE for z in zs)
+        out.append(("α = 0.333: peak slightly lower than at 0.128 and 0.222", number, "reproduced" if ok else "not reproduced"))
+    c439 = by.get(0.439)
+    if c439 is not None:
+        drop = c439.largest_drop()
+        number = f"largest fall anywhere {drop[0]:.1f} SE" if drop else "—"
+        ok = drop is None or drop[0] < Z_MANY
+        out.append(("α = 0.439: no peak, `J_a/J_o` increasing in H/d", number, "reproduced" if ok else "not reproduced"))
+    if len(curves) >= 2:
+        lo, hi = curves[0], curves[-1]
+        (cl, nl), (ch, nh) = lo.clogged(), hi.clogged()
+        out.append(
+            (
+                "clogging is worse at weaker driving",
+                f"clogged replicas {cl}/{nl} at α = {lo.alpha}, {ch}/{nh} at α = {hi.alpha}",
+                "reproduced" if cl / nl > ch / nh and z_prop(cl, nl, ch, nh) > Z_ONE else "not reproduced",
+            )
+        )
+    return out
+
+
+def z_prop(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-proportion z statistic for k1/n1 > k2/n2 (pooled)."""
+    p = (k1 + k2) / (n1 + n2)
+    se = math.sqrt(p * (1 - p) * (1 / n1 + 1 / n2))
+    return (k1 / n1 - k2 / n2) / se if se > 0 else 0.0
+
+
+def bimodal_list(curves: list[Curve]) -> str:
+    lines = []
+    for c in curves:
+        for p in c.usable():
+            d = dispersion(p)
+            if d > DISPERSED:
+                values = ", ".join(f"{r['flow_rate'] / c.reference['flow_rate']['mean']:.2f}" for r in p["replicas"] if not r["clogged"])
+                lines.append(f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g} (dispersion {d:.0f}): {values}")
+    if not lines:
+        return "No point's replicas are over-dispersed."
+    return "Points marked ‡, each replica's `J_a/J_o` (the mean ± SE above does not describe these):\n\n" + "\n".join(lines)
+
+
+def block_fig3() -> str:
+    s = study(FIG3)
+    if s is None:
+        return pending(FIG3)
+    curves = fig3_curves(s)
+    return "\n\n".join(
+        [
+            s.provenance(),
+            fig3_table(curves),
+            "—: most replicas clogged (their mean would be biased towards the replicas "
+            "that flowed; not used below). ‡: the replicas' egress counts are "
+            f"over-dispersed (variance over mean > {DISPERSED:g}), listed below.",
+            fig3_peaks(curves),
+            bimodal_list(curves),
+        ]
+    )
+
+
+# ---------------------------------------------------------------- EOS
+
+EOS = [("eos-hard-discs-045", 0.45), ("eos-hard-discs-060", 0.60), ("eos-hard-discs-0698", 0.698)]
+EOS_FINITE = "eos-hard-discs-0698-n4096"
+# Engel, Anderson, Glotzer, Isobe, Bernard and Krauth, PRE 87, 042134
+# (2013), as HOOMD-blue's validation quotes it: beta P sigma^2 at 0.698.
+ENGEL_0698 = (9.1709, 0.0002)
+
+
+def henderson(phi: float) -> float:
+    return (1 + phi**2 / 8) / (1 - phi) ** 2
+
+
+def liu(phi: float) -> float:
+    return (1 + phi**2 / 8 + phi**3 / 18 - 4 * phi**4 / 21) / (1 - phi) ** 2
+
+
+def pressure_of(s: Study) -> dict:
+    return s.summary["points"][0]["observers"]["Pressure"]
+
+
+def eos_rows() -> list[tuple[str, float, dict | None, Study | None]]:
+    rows = []
+    for name, phi in EOS + [(EOS_FINITE, 0.698)]:
+        s = study(name)
+        rows.append((name, phi, pressure_of(s) if s else None, s))
+    return rows
+
+
+def eos_reference(phi: float, p: dict) -> list[tuple[str, float, float]]:
+    """(source, βPσ², its error) to compare with at `phi`."""
+    rho = p["density"]
+    if phi == 0.698:
+        return [("Engel et al. 2013", *ENGEL_0698)]
+    return [("Henderson", rho * henderson(phi), 0.0), ("Liu 2020", rho * liu(phi), 0.0)]
+
+
+def block_eos() -> str:
+    rows = [
+        "| area fraction | N | replicas | βPσ² | reference | difference (SE) | folder |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    notes = []
+    for name, phi, p, s in eos_rows():
+        if p is None:
+            rows.append(f"| {phi} | — | — | not run yet | — | — | `{name}/` |")
+            continue
+        n = _discs(s)
+        for k, (src, ref, err) in enumerate(eos_reference(phi, p)):
+            z = z_diff((p["beta_p"], p["beta_p_stderr"]), (ref, err))
+            first = k == 0
+            rows.append(
+                f"| {phi if first else ''} | {n if first else ''} | {p['replicas'] if first else ''} | "
+                f"{fmt(p['beta_p'], p['beta_p_stderr'], 4) if first else ''} | {src} {ref:.4f} | {z:+.1f} | "
+                f"{'`' + name + '/`' if first else ''} |"
+            )
+        notes.append(f"- {s.provenance()}")
+    return "\n".join(rows + [""] + notes) if notes else "\n".join(rows)
+
+
+def _discs(s: Study) -> int:
+    scenario = tomllib.loads((VALIDATION / s.name / "scenario.toml").read_text())
+    return sum(p["count"] for p in scenario["particles"])
+
+
+# ---------------------------------------------------------------- claims
+
+
+def block_claims() -> str:
+    rows = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
+    s = study(FIG3)
+    if s is None:
+        rows.append(f"| Fig. 3: the six driving strengths | not run yet | — | `{FIG3}/` |")
+    else:
+        for claim, number, verdict in fig3_verdicts(fig3_curves(s)):
+            rows.append(f"| Fig. 3, {claim} | {number} | {verdict} | `{FIG3}/` |")
+    for name, phi, p, s in eos_rows():
+        if p is None or name == EOS_FINITE:
+            continue
+        src, ref, err = eos_reference(phi, p)[0]
+        z = z_diff((p["beta_p"], p["beta_p_stderr"]), (ref, err))
+        verdict = "agrees" if abs(z) < Z_ONE else "disagrees"
+        rows.append(
+            f"| (external check) hard-disc βPσ² at φ = {phi}: {src} {ref:.4f} | "
+            f"{fmt(p['beta_p'], p['beta_p_stderr'], 4)} ({z:+.1f} SE) | {verdict} | `{name}/` |"
+        )
+    return "\n".join(rows)
+
+
+BLOCKS = {
+    "claims": block_claims,
+    "eos": block_eos,
+    "fig3": block_fig3,
+}
+
+
+# ---------------------------------------------------------------- document
+
+MARKER = re.compile(r"<!-- report: ([\w-]+) -->\n(.*?)<!-- end report: \1 -->", re.S)
+
+
+def regenerate(text: str) -> tuple[str, list[str]]:
+    """The document with every block regenerated, and the names of unknown blocks."""
+    unknown = []
+
+    def replace(m: re.Match) -> str:
+        name = m.group(1)
+        if name not in BLOCKS:
+            unknown.append(name)
+            return m.group(0)
+        return f"<!-- report: {name} -->\n{BLOCKS[name]().rstrip()}\n<!-- end report: {name} -->"
+
+    return MARKER.sub(replace, text), unknown
+
+
+def redraw_figures() -> None:
+    binary = os.environ.get("DISCFLOW", str(ROOT / "target/release/discflow"))
+    for summary in sorted(VALIDATION.glob("*/summary.json")):
+        subprocess.run([binary, "plot", str(summary.parent)], check=True)
+
+
+def main(argv: list[str]) -> int:
+    mode = argv[1] if len(argv) > 1 else "--diff"
+    if mode not in ("--diff", "--write", "--check", "--figures"):
+        print(__doc__, file=sys.stderr)
+        return 2
+    if mode == "--figures":
+        redraw_figures()
+        mode = "--write"
+    old = DOCUMENT.read_text()
+    new, unknown = regenerate(old)
+    if unknown:
+        print(f"VALIDATION.md: unknown report blocks {unknown}; known: {sorted(BLOCKS)}", file=sys.stderr)
+        return 1
+    missing = sorted(set(BLOCKS) - {m.group(1) for m in MARKER.finditer(old)})
+    if missing:
+        print(f"VALIDATION.md: no block for {missing}", file=sys.stderr)
+        return 1
+    if mode == "--write":
+        DOCUMENT.write_text(new)
+        return 0
+    if new == old:
+        print("VALIDATION.md agrees with validation/")
+        return 0
+    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), "VALIDATION.md", "regenerated", lineterm="")
+    print("\n".join(diff))
+    if mode == "--check":
+        print("\nVALIDATION.md disagrees with the data in validation/: run python3 validation/report.py --write", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
