@@ -308,6 +308,57 @@ def block_fig3() -> str:
     )
 
 
+# ---------------------------------------------------------------- multi-egress
+
+MULTI = "multi-egress"
+
+
+def multi_rows(s: Study) -> list[tuple[float, str, int, int]]:
+    """(α, where, multi-egress events, egress events) for each point and reference."""
+    rows = []
+    for kind, entries in (("H/d = 13.5", s.summary["points"]), ("no obstacle", s.summary.get("references", []))):
+        for e in entries:
+            o = e.get("observers", {}).get("EgressIntervals")
+            if o is not None:
+                rows.append((e["params"][ALPHA], kind, o["multi_egress_events"], o["events"]))
+    return sorted(rows)
+
+
+def fraction(k: int, n: int) -> tuple[float, float]:
+    f = k / n if n else math.nan
+    return f, math.sqrt(f * (1 - f) / n) if n else math.nan
+
+
+def block_multi() -> str:
+    s = study(MULTI)
+    if s is None:
+        return pending(MULTI)
+    rows = ["| α | obstacle | egress events | with more than one disc | fraction |", "|---|---|---|---|---|"]
+    for alpha, kind, k, n in multi_rows(s):
+        f, se = fraction(k, n)
+        rows.append(f"| {alpha} | {kind} | {n} | {k} | {100 * f:.2f}% ± {100 * se:.2f}% |")
+    return s.provenance() + "\n\n" + "\n".join(rows)
+
+
+def multi_claim(s: Study) -> tuple[str, str, str]:
+    """The paper's "less than 1%" is of all its data: the pooled fraction."""
+    rows = multi_rows(s)
+    f, se = fraction(sum(r[2] for r in rows), sum(r[3] for r in rows))
+    high = [r for r in rows if fraction(r[2], r[3])[0] - Z_ONE * fraction(r[2], r[3])[1] > 0.01]
+    if f + Z_ONE * se < 0.01:
+        verdict = "reproduced"
+    elif f - Z_ONE * se > 0.01:
+        verdict = "not reproduced"
+    else:
+        verdict = "undecided at these statistics"
+    above = "; above 1% by 2 SE: " + ", ".join(f"α = {r[0]} ({r[1]})" for r in high) if high else ""
+    return (
+        "multi-particle egress is under 1% of egress events",
+        f"{100 * f:.2f}% ± {100 * se:.2f}% of all {sum(r[3] for r in rows)} events{above}",
+        verdict,
+    )
+
+
 # ---------------------------------------------------------------- EOS
 
 EOS = [("eos-hard-discs-045", 0.45), ("eos-hard-discs-060", 0.60), ("eos-hard-discs-0698", 0.698)]
@@ -384,6 +435,12 @@ def block_claims() -> str:
     else:
         for claim, number, verdict in fig3_verdicts(fig3_curves(s)):
             rows.append(f"| Fig. 3, {claim} | {number} | {verdict} | `{FIG3}/` |")
+    m = study(MULTI)
+    if m is None:
+        rows.append(f"| multi-particle egress under 1% | not run yet | — | `{MULTI}/` |")
+    else:
+        claim, number, verdict = multi_claim(m)
+        rows.append(f"| {claim} | {number} | {verdict} | `{MULTI}/` |")
     for name, phi, p, s in eos_rows():
         if p is None or name == EOS_FINITE:
             continue
@@ -401,7 +458,26 @@ BLOCKS = {
     "claims": block_claims,
     "eos": block_eos,
     "fig3": block_fig3,
+    "multi-egress": block_multi,
+    "campaign": lambda: block_campaign(),
 }
+
+
+def block_campaign() -> str:
+    """Every study of the campaign and whether its results are in."""
+    rows = ["| study | what | status |", "|---|---|---|"]
+    for args in sorted(VALIDATION.glob("*/args")):
+        name = args.parent.name
+        what = next((l[1:].strip() for l in args.read_text().splitlines() if l.startswith("#")), "")
+        s = study(name)
+        if s is not None:
+            status = f"done {s.date} at {s.commit}"
+        else:
+            kept = len(list((args.parent / "partial" / "replicas").glob("*.json")))
+            status = f"pending ({kept} replicas kept in `partial/`)" if kept else "pending"
+        what = what.replace("|", "\\|")
+        rows.append(f"| `{name}/` | {what} | {status} |")
+    return "\n".join(rows)
 
 
 # ---------------------------------------------------------------- document
