@@ -308,6 +308,103 @@ def block_fig3() -> str:
     )
 
 
+# ---------------------------------------------------------------- Figs. 4a, 5a
+
+FIG4A, FIG5A = "fig4a-alpha333", "fig5a-alpha439"
+
+
+def companion(p: dict) -> dict | None:
+    return p.get("companions", {}).get("cut")
+
+
+def crossing(points: list[dict]) -> tuple[float, float] | None:
+    """Where J_i/J_o first reaches 1, by linear interpolation between the
+    two heights that bracket it, with the error propagated from theirs."""
+    pts = [(p["params"][HEIGHT], mean_se(companion(p), "normalized")) for p in points if companion(p)]
+    for (h1, (r1, s1)), (h2, (r2, s2)) in zip(pts, pts[1:]):
+        if r1 < 1 <= r2:
+            t = (1 - r1) / (r2 - r1)
+            # dH/dr1 = (H2 − H1)(r2 − 1)/(r2 − r1)², dH/dr2 = −(H2 − H1)(1 − r1)/(r2 − r1)²
+            g1 = (h2 - h1) * (r2 - 1) / (r2 - r1) ** 2
+            g2 = (h2 - h1) * (1 - r1) / (r2 - r1) ** 2
+            return h1 + t * (h2 - h1), math.hypot(g1 * s1, g2 * s2)
+    return None
+
+
+def ji_table(s: Study) -> str:
+    rows = ["| H/d | `J_a/J_o` | clogged | `J_i/J_o` | clogged |", "|---|---|---|---|---|"]
+    for p in sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT]):
+        c = companion(p)
+        a = fmt(*mean_se(p, "normalized")) if p["runs"] - p["clogged"] > p["runs"] / 2 else "—"
+        i = fmt(*mean_se(c, "normalized")) if c and c["runs"] - c["clogged"] > c["runs"] / 2 else "—"
+        rows.append(
+            f"| {p['params'][HEIGHT]:g} | {a} | {p['clogged']}/{p['runs']} | {i} | "
+            f"{c['clogged'] if c else 0}/{c['runs'] if c else 0} |"
+        )
+    ref = s.summary["references"][0]
+    return "\n".join(rows) + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per cycle."
+
+
+def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
+    curve = Curve(alpha, s.summary["points"], s.summary["references"][0])
+    out = []
+    cross = crossing(curve.points)
+    if alpha == 0.333:
+        if cross is None:
+            out.append(("α = 0.333: `J_i/J_o` crosses 1 near H/d = 11.1", "no crossing", "not reproduced"))
+        else:
+            h, dh = cross
+            ok = abs(h - 11.1) < max(Z_ONE * dh, 0.25)
+            out.append(
+                (
+                    "α = 0.333: `J_i/J_o` crosses 1 near H/d = 11.1",
+                    f"{h:.2f} ± {dh:.2f} (linear between the bracketing heights)",
+                    "reproduced" if ok else "not reproduced",
+                )
+            )
+        pk = curve.peak()
+        if pk is not None:
+            r = mean_se(pk, "normalized")
+            h = pk["params"][HEIGHT]
+            local = has_local_peak(curve)
+            ok = local and 13.0 <= h <= 14.0 and (r[0] - 1) / r[1] > Z_ONE
+            out.append(
+                (
+                    "α = 0.333: `J_a/J_o` peaks slightly above 1 near H/d = 13.6",
+                    f"max {fmt(*r)} at {h:g}; " + ("falls after it" if local else "no significant fall after it"),
+                    "reproduced" if ok else "not reproduced",
+                )
+            )
+            c = companion(pk)
+            if c is not None:
+                ri = mean_se(c, "normalized")
+                z = (ri[0] - 1) / ri[1]
+                out.append(
+                    (
+                        "α = 0.333: the `J_a` peak lies where `J_i/J_o` > 1",
+                        f"`J_i/J_o` = {fmt(*ri)} at the peak ({z:+.1f} SE from 1)",
+                        "reproduced" if z > Z_ONE else "not reproduced",
+                    )
+                )
+    else:
+        drop = curve.largest_drop()
+        out.append(
+            (
+                f"α = {alpha}: no peak (Fig. 5a)",
+                f"largest fall anywhere {drop[0]:.1f} SE" if drop else "—",
+                "reproduced" if drop is None or drop[0] < Z_MANY else "not reproduced",
+            )
+        )
+    return out
+
+
+def block_ji(name: str) -> str:
+    s = study(name)
+    if s is None:
+        return pending(name)
+    return s.provenance() + "\n\n" + ji_table(s)
+
+
 # ---------------------------------------------------------------- multi-egress
 
 MULTI = "multi-egress"
@@ -393,7 +490,9 @@ def eos_reference(phi: float, p: dict) -> list[tuple[str, float, float]]:
     rho = p["density"]
     if phi == 0.698:
         return [("Engel et al. 2013", *ENGEL_0698)]
-    return [("Henderson", rho * henderson(phi), 0.0), ("Liu 2020", rho * liu(phi), 0.0)]
+    # Liu's fit to simulations first (the verdict's reference); Henderson's
+    # closed form, about 0.3% high at 0.45, second
+    return [("Liu 2020", rho * liu(phi), 0.0), ("Henderson", rho * henderson(phi), 0.0)]
 
 
 def block_eos() -> str:
@@ -404,17 +503,17 @@ def block_eos() -> str:
     notes = []
     for name, phi, p, s in eos_rows():
         if p is None:
-            rows.append(f"| {phi} | — | — | not run yet | — | — | `{name}/` |")
+            rows.append(f"| {phi:.3g} | — | — | not run yet | — | — | `{name}/` |")
             continue
         n = _discs(s)
         for k, (src, ref, err) in enumerate(eos_reference(phi, p)):
             z = z_diff((p["beta_p"], p["beta_p_stderr"]), (ref, err))
-            first = k == 0
-            rows.append(
-                f"| {phi if first else ''} | {n if first else ''} | {p['replicas'] if first else ''} | "
-                f"{fmt(p['beta_p'], p['beta_p_stderr'], 4) if first else ''} | {src} {ref:.4f} | {z:+.1f} | "
-                f"{'`' + name + '/`' if first else ''} |"
-            )
+            if k == 0:
+                lead = f"| {phi:.3g} | {n} | {p['replicas']} | {fmt(p['beta_p'], p['beta_p_stderr'], 4)} |"
+                folder = f"`{name}/`"
+            else:
+                lead, folder = "| | | | |", ""
+            rows.append(f"{lead} {src} {ref:.4f} | {z:+.1f} | {folder} |")
         notes.append(f"- {s.provenance()}")
     return "\n".join(rows + [""] + notes) if notes else "\n".join(rows)
 
@@ -435,6 +534,13 @@ def block_claims() -> str:
     else:
         for claim, number, verdict in fig3_verdicts(fig3_curves(s)):
             rows.append(f"| Fig. 3, {claim} | {number} | {verdict} | `{FIG3}/` |")
+    for name, alpha in ((FIG4A, 0.333), (FIG5A, 0.439)):
+        s = study(name)
+        if s is None:
+            rows.append(f"| Fig. {'4a' if alpha == 0.333 else '5a'} (α = {alpha}): `J_a/J_o` and `J_i/J_o` | not run yet | — | `{name}/` |")
+            continue
+        for claim, number, verdict in ji_verdicts(s, alpha):
+            rows.append(f"| {claim} | {number} | {verdict} | `{name}/` |")
     m = study(MULTI)
     if m is None:
         rows.append(f"| multi-particle egress under 1% | not run yet | — | `{MULTI}/` |")
@@ -459,6 +565,8 @@ BLOCKS = {
     "eos": block_eos,
     "fig3": block_fig3,
     "multi-egress": block_multi,
+    "fig4a": lambda: block_ji(FIG4A),
+    "fig5a": lambda: block_ji(FIG5A),
     "campaign": lambda: block_campaign(),
 }
 

@@ -92,3 +92,17 @@ def test_check_fails_when_the_document_drifts(tmp_path):
     assert report.main(["report.py", "--check"]) == 1
     assert report.main(["report.py", "--write"]) == 0
     assert doc.read_text() == text
+
+
+def test_the_ji_crossing_is_interpolated_with_its_error():
+    report = load_report()
+
+    def at(h, r, se):
+        return {"params": {"boundaries.1.height": h}, "companions": {"cut": {"normalized": {"mean": r, "stderr": se}}}}
+
+    # 0.9 at 11, 1.1 at 12: 1 is reached at 11.5; dH/dr = 0.5 / 0.2 per
+    # side, so the error is hypot(2.5 × 0.01, 2.5 × 0.01)
+    h, dh = report.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01), at(12, 1.1, 0.01), at(13, 1.2, 0.01)])
+    assert abs(h - 11.5) < 1e-12
+    assert abs(dh - 2.5 * 0.01 * 2**0.5) < 1e-12
+    assert report.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01)]) is None

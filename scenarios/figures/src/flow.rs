@@ -22,7 +22,8 @@ fn y_of(p: &PointSummary, normalized: bool) -> MeanErr {
 }
 
 /// `flow.png`: `J` (or `J_a/J_o` with `[normalize]`) against the swept
-/// parameter, one curve per value of the curve parameter, error bars, the
+/// parameter, one curve per value of the curve parameter, error bars, each
+/// replica's own value faint behind them (a cross where it clogged), the
 /// line `J = J_o`, each companion dashed, and the region where the first
 /// companion is below `J_o` shaded (paper Figs. 3, 4a, 5a).
 pub(crate) fn draw(
@@ -44,6 +45,17 @@ pub(crate) fn draw(
     let mut ys = Vec::new();
     for p in &summary.points {
         xs.extend(groups.iter().flat_map(|g| g.points.iter().map(|(x, _)| *x)));
+        let jo = p
+            .reference
+            .and_then(|r| summary.references.get(r))
+            .and_then(|r| r.flow_rate.mean);
+        for r in &p.replicas {
+            match (normalized, jo) {
+                (false, _) => ys.push(r.flow_rate),
+                (true, Some(jo)) if jo > 0.0 => ys.push(r.flow_rate / jo),
+                _ => {}
+            }
+        }
         let mut add = |m: MeanErr| {
             if let Some(v) = m.mean {
                 let e = m.stderr.unwrap_or(0.0);
@@ -208,6 +220,7 @@ impl FlowFigure<'_> {
             .map(|(x, i)| (*x, y_of(&summary.points[*i], normalized)))
             .collect();
         let main_name = if normalized { "J_a/J_o" } else { "J" };
+        self.replica_dots(chart, g, c)?;
         series(chart, &main, c, false, &labelled(main_name))?;
         for (name, clabel) in self.companions {
             let data: Vec<(f64, MeanErr)> = g
@@ -232,6 +245,62 @@ impl FlowFigure<'_> {
             };
             series(chart, &data, c, true, &labelled(&clabel))?;
         }
+        Ok(())
+    }
+}
+
+impl FlowFigure<'_> {
+    /// Each replica's own value behind curve `g`'s markers: a faint dot
+    /// for one that flowed, a faint cross for one that clogged (left out of
+    /// the mean). Where the replicas split into two groups (a bimodal
+    /// point), the mean and its error bar alone would mislead.
+    fn replica_dots<'c, DB: DrawingBackend + 'c>(
+        &self,
+        chart: &mut Chart<'c, DB>,
+        g: &Curve,
+        c: RGBColor,
+    ) -> DrawResult {
+        let summary = self.summary;
+        let mut flowed = Vec::new();
+        let mut clogged = Vec::new();
+        for (x, i) in &g.points {
+            let p = &summary.points[*i];
+            let scale = if self.normalized {
+                match p
+                    .reference
+                    .and_then(|r| summary.references.get(r))
+                    .and_then(|r| r.flow_rate.mean)
+                {
+                    Some(jo) if jo > 0.0 => 1.0 / jo,
+                    _ => continue,
+                }
+            } else {
+                1.0
+            };
+            for r in &p.replicas {
+                let at = (*x, r.flow_rate * scale);
+                if r.clogged {
+                    clogged.push(at)
+                } else {
+                    flowed.push(at)
+                }
+            }
+        }
+        let faint = c.mix(0.4);
+        chart
+            .draw_series(
+                flowed
+                    .into_iter()
+                    .map(|p| Circle::new(p, 3, faint.filled())),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                clogged
+                    .into_iter()
+                    .map(|p| Cross::new(p, 3, faint.stroke_width(1))),
+            )
+            .map_err(|e| e.to_string())?;
         Ok(())
     }
 }
