@@ -531,6 +531,48 @@ def block_ccdf(name: str) -> str:
     return s.provenance() + "\n\n" + ccdf_table(s)
 
 
+# ---------------------------------------------------------------- Figs. 1b, 2
+
+FIG1B, FIG2 = "fig1b-snapshot", "fig2-arch-alpha1"
+ORIFICE = "boundaries.0.orifice"
+
+
+def clogging_of(p: dict) -> dict:
+    return p["observers"]["Clogging"]
+
+
+def block_fig2() -> str:
+    s = study(FIG2)
+    if s is None:
+        return pending(FIG2)
+    rows = [
+        "| w/d | replicas | clogs | broken within the window | mean duration of a broken clog (cycles) | discs in the arch | arch span (d) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for p in sorted(s.summary["points"], key=lambda p: p["params"][ORIFICE]):
+        c = clogging_of(p)
+        d, a = c["clog_duration"], c["arch"]
+        dur = f"{d['mean']:.0f} ± {d['stderr']:.0f}" if d["count"] > 1 else "—"
+        size = fmt(a["size"]["mean"], a["size"]["stderr"] or 0.0, 2) if a["size"]["count"] else "—"
+        span = fmt(a["span"]["mean"], a["span"]["stderr"] or 0.0, 2) if a["span"]["count"] else "—"
+        rows.append(f"| {p['params'][ORIFICE]:g} | {p['runs']} | {c['clogs']} | {d['count']} | {dur} | {size} | {span} |")
+    return s.provenance() + "\n\n" + "\n".join(rows)
+
+
+def fig2_claim(s: Study) -> tuple[str, str, str]:
+    clogs = sum(clogging_of(p)["clogs"] for p in s.summary["points"])
+    broken = sum(clogging_of(p)["clog_duration"]["count"] for p in s.summary["points"])
+    sizes = [(clogging_of(p)["arch"]["size"]["mean"], clogging_of(p)["arch"]["size"]["count"]) for p in s.summary["points"] if clogging_of(p)["arch"]["size"]["count"]]
+    n = sum(c for _, c in sizes)
+    mean = sum(m * c for m, c in sizes) / n if n else math.nan
+    ok = clogs > 0 and broken > 0
+    return (
+        "Fig. 2 (α = 1.0): an arch of three discs forms and breaks by itself",
+        f"{clogs} clogs, {broken} broke within the window; {mean:.2f} discs an arch on average",
+        "reproduced" if ok else "not reproduced",
+    )
+
+
 # ---------------------------------------------------------------- multi-egress
 
 MULTI = "multi-egress"
@@ -654,6 +696,17 @@ def _discs(s: Study) -> int:
 
 def block_claims() -> str:
     rows = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
+    if (VALIDATION / FIG1B / "snapshot.png").is_file():
+        rows.append(
+            f"| Fig. 1b: the hopper at α = 0.128, discs coloured by `n_hit` / `n_no_hit` | drawn: `{FIG1B}/snapshot.png` | "
+            f"not testable from the paper's text (its figure is not in the source) | `{FIG1B}/` |"
+        )
+    s2 = study(FIG2)
+    if s2 is None:
+        rows.append(f"| Fig. 2 (α = 1.0): arches form and break | not run yet | — | `{FIG2}/` |")
+    else:
+        claim, number, verdict = fig2_claim(s2)
+        rows.append(f"| {claim} | {number} | {verdict} | `{FIG2}/` |")
     s = study(FIG3)
     if s is None:
         rows.append(f"| Fig. 3: the six driving strengths | not run yet | — | `{FIG3}/` |")
@@ -704,6 +757,7 @@ BLOCKS = {
     "eos": block_eos,
     "fig3": block_fig3,
     "multi-egress": block_multi,
+    "fig2": block_fig2,
     "fig4a": lambda: block_ji(FIG4A),
     "fig4b": lambda: block_ccdf(FIG4B),
     "fig5b": lambda: block_ccdf(FIG5B),
