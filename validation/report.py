@@ -744,7 +744,8 @@ def block_claims() -> str:
             continue
         src, ref, err = eos_reference(phi, p)[0]
         z = z_diff((p["beta_p"], p["beta_p_stderr"]), (ref, err))
-        verdict = "agrees" if abs(z) < Z_ONE else "disagrees"
+        rel = p["beta_p"] / ref - 1
+        verdict = "agrees" if abs(z) < Z_ONE else f"differs by {100 * rel:+.2f}% ({z:+.1f} SE)"
         rows.append(
             f"| (external check) hard-disc βPσ² at φ = {phi}: {src} {ref:.4f} | "
             f"{fmt(p['beta_p'], p['beta_p_stderr'], 4)} ({z:+.1f} SE) | {verdict} | `{name}/` |"
