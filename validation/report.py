@@ -300,6 +300,28 @@ def bimodal_list(curves: list[Curve]) -> str:
     return "Points marked ‡, each replica's `J_a/J_o` (the mean ± SE above does not describe these):\n\n" + "\n".join(lines)
 
 
+def clog_effect(curves: list[Curve]) -> str:
+    """For each point where some replicas clogged: the mean of the ones that
+    flowed (reported) against the mean of all (what keeping them would give)."""
+    lines = []
+    for c in curves:
+        jo = c.reference["flow_rate"]["mean"]
+        for p in c.points:
+            if not p["clogged"] or not jo:
+                continue
+            flowing = [r["flow_rate"] for r in p["replicas"] if not r["clogged"]]
+            every = [r["flow_rate"] for r in p["replicas"]]
+            kept = f"{sum(flowing) / len(flowing) / jo:.3f}" if flowing else "—"
+            lines.append(
+                f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g}: {p['clogged']}/{p['runs']} clogged; "
+                f"`J_a/J_o` {kept} without them, {sum(every) / len(every) / jo:.3f} with them"
+                + ("" if p in c.usable() else " (not used: most clogged)")
+            )
+    if not lines:
+        return "No replica clogged."
+    return "Where replicas clogged, and what leaving them out does to the mean:\n\n" + "\n".join(lines)
+
+
 def block_fig3() -> str:
     s = study(FIG3)
     if s is None:
@@ -313,6 +335,7 @@ def block_fig3() -> str:
             "that flowed; not used below). ‡: the replicas' egress counts are "
             f"over-dispersed (variance over mean > {DISPERSED:g}), listed below.",
             fig3_peaks(curves),
+            clog_effect(curves),
             bimodal_list(curves),
         ]
     )

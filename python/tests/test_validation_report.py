@@ -72,6 +72,7 @@ def test_verdicts_follow_the_numbers(tmp_path):
     # the point where half the replicas clogged is shown but not used
     table = report.block_fig3()
     assert "| 12 | 0.900 ± 0.002 | — (4/8 clogged) |" in table, table
+    assert "- α = 0.439, H/d = 12: 4/8 clogged; `J_a/J_o` 0.800 without them, 0.800 with them (not used: most clogged)" in table
 
     # the same curve within its errors of flat: no peak
     flat = [point(0.128, h, 1.0 + 0.001 * (k % 2), 0.002) for k, h in enumerate(heights)]
