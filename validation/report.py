@@ -91,6 +91,13 @@ def pending(name: str) -> str:
     return f"*Not run yet: `validation/{name}/` holds no results ({how}).*"
 
 
+def block_of(name: str, table) -> str:
+    """A block for one folder: its provenance and `table(study)`, or that it
+    has not run."""
+    s = study(name)
+    return pending(name) if s is None else s.provenance() + "\n\n" + table(s)
+
+
 # ---------------------------------------------------------------- numbers
 
 
@@ -431,13 +438,6 @@ def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
     return out
 
 
-def block_ji(name: str) -> str:
-    s = study(name)
-    if s is None:
-        return pending(name)
-    return s.provenance() + "\n\n" + ji_table(s)
-
-
 # ---------------------------------------------------------------- Figs. 4b, 5b, 6
 
 FIG4B, FIG5B = "fig4b-ccdf-alpha333", "fig5b-ccdf-alpha439"
@@ -557,13 +557,6 @@ def hit_verdict(a: Study, b: Study) -> tuple[str, str, str] | None:
     )
 
 
-def block_ccdf(name: str) -> str:
-    s = study(name)
-    if s is None:
-        return pending(name)
-    return s.provenance() + "\n\n" + ccdf_table(s)
-
-
 # ---------------------------------------------------------------- Figs. 1b, 2
 
 FIG1B, FIG2 = "fig1b-snapshot", "fig2-arch-alpha1"
@@ -574,10 +567,7 @@ def clogging_of(p: dict) -> dict:
     return p["observers"]["Clogging"]
 
 
-def block_fig2() -> str:
-    s = study(FIG2)
-    if s is None:
-        return pending(FIG2)
+def fig2_table(s: Study) -> str:
     rows = [
         "| w/d | replicas | clogs | broken within the window | mean duration of a broken clog (cycles) | discs in the arch | arch span (d) |",
         "|---|---|---|---|---|---|---|",
@@ -589,7 +579,7 @@ def block_fig2() -> str:
         size = fmt(a["size"]["mean"], a["size"]["stderr"] or 0.0, 2) if a["size"]["count"] else "—"
         span = fmt(a["span"]["mean"], a["span"]["stderr"] or 0.0, 2) if a["span"]["count"] else "—"
         rows.append(f"| {p['params'][ORIFICE]:g} | {p['runs']} | {c['clogs']} | {d['count']} | {dur} | {size} | {span} |")
-    return s.provenance() + "\n\n" + "\n".join(rows)
+    return "\n".join(rows)
 
 
 def fig2_claim(s: Study) -> tuple[str, str, str]:
@@ -639,23 +629,13 @@ def md_table(s: Study, scale: float = 1.0) -> str:
     return "\n".join(rows) + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per time unit."
 
 
-def block_md(name: str, scale: float = 1.0) -> str:
-    s = study(name)
-    if s is None:
-        return pending(name)
-    return s.provenance() + "\n\n" + md_table(s, scale)
-
-
-def block_md_dt() -> str:
-    s = study(MD_DT)
-    if s is None:
-        return pending(MD_DT)
+def md_dt_table(s: Study) -> str:
     pts = sorted(s.summary["points"], key=lambda p: p["params"]["model.dt"])
     rows = ["| `dt` | `J_o` (per time unit) | against the smallest `dt` (SE) |", "|---|---|---|"]
     for p in pts:
         z = z_diff(mean_se(p, "flow_rate"), mean_se(pts[0], "flow_rate"))
         rows.append(f"| {p['params']['model.dt']:g} | {fmt(*mean_se(p, 'flow_rate'), digits=5)} | {z:+.1f} |")
-    return s.provenance() + "\n\n" + "\n".join(rows)
+    return "\n".join(rows)
 
 
 def span(where: tuple[float, float]) -> str:
@@ -798,15 +778,12 @@ def fraction(k: int, n: int) -> tuple[float, float]:
     return f, math.sqrt(f * (1 - f) / n) if n else math.nan
 
 
-def block_multi() -> str:
-    s = study(MULTI)
-    if s is None:
-        return pending(MULTI)
+def multi_table(s: Study) -> str:
     rows = ["| α | obstacle | egress events | with more than one disc | fraction |", "|---|---|---|---|---|"]
     for alpha, kind, k, n in multi_rows(s):
         f, se = fraction(k, n)
         rows.append(f"| {alpha} | {kind} | {n} | {k} | {100 * f:.2f}% ± {100 * se:.2f}% |")
-    return s.provenance() + "\n\n" + "\n".join(rows)
+    return "\n".join(rows)
 
 
 def multi_claim(s: Study) -> tuple[str, str, str]:
@@ -962,20 +939,20 @@ def block_claims() -> str:
 
 BLOCKS = {
     "claims": block_claims,
-    "eos": block_eos,
-    "fig3": block_fig3,
-    "multi-egress": block_multi,
-    "fig2": block_fig2,
-    "md-dt": block_md_dt,
-    "md-round": lambda: block_md(MD_ROUND),
-    "md-flat": lambda: block_md(MD_FLAT),
-    "md-bidisperse": lambda: block_md(MD_BI, D_LARGE),
-    "md-hypotheses": block_md_hypotheses,
-    "fig4a": lambda: block_ji(FIG4A),
-    "fig4b": lambda: block_ccdf(FIG4B),
-    "fig5b": lambda: block_ccdf(FIG5B),
-    "fig5a": lambda: block_ji(FIG5A),
     "campaign": lambda: block_campaign(),
+    "eos": block_eos,
+    "fig2": lambda: block_of(FIG2, fig2_table),
+    "fig3": block_fig3,
+    "fig4a": lambda: block_of(FIG4A, ji_table),
+    "fig4b": lambda: block_of(FIG4B, ccdf_table),
+    "fig5a": lambda: block_of(FIG5A, ji_table),
+    "fig5b": lambda: block_of(FIG5B, ccdf_table),
+    "md-dt": lambda: block_of(MD_DT, md_dt_table),
+    "md-round": lambda: block_of(MD_ROUND, md_table),
+    "md-flat": lambda: block_of(MD_FLAT, md_table),
+    "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
+    "md-hypotheses": block_md_hypotheses,
+    "multi-egress": lambda: block_of(MULTI, multi_table),
 }
 
 
