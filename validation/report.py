@@ -688,6 +688,16 @@ def md_claims() -> list[tuple[str, str, str, str]]:
                 f"{MD_ROUND}/, {MD_FLAT}/",
             )
         )
+    if r:
+        jo = mean_se(r.summary["references"][0], "flow_rate")
+        out.append(
+            (
+                "MD: `J_o` ≈ 0.0319 per time unit (monodisperse)",
+                f"{fmt(*jo, digits=4)}: {jo[0] / 0.0319:.1f} times the paper's, at SPEC's `g = 1e-4` and time unit",
+                "reproduced" if abs(jo[0] - 0.0319) < max(Z_ONE * jo[1], 0.05 * 0.0319) else "not reproduced",
+                f"{MD_ROUND}/",
+            )
+        )
     b = study(MD_BI)
     if r and b:
         ratio = mean_se(b.summary["references"][0], "flow_rate")
