@@ -75,9 +75,10 @@ class Study:
         for p in self.summary["points"]:
             for c in p.get("companions", {}).values():
                 replicas += len(c.get("replicas", []))
+        threads = self.run["provenance"]["threads"]
         return (
             f"`validation/{self.name}/`: run on {self.date} at commit {self.commit}, "
-            f"{replicas} replicas ({self.run['provenance']['threads']} threads)."
+            f"{replicas} replicas ({threads} thread{'s' if threads != 1 else ''})."
         )
 
 
