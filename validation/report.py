@@ -667,6 +667,18 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
 
 def md_claims() -> list[tuple[str, str, str, str]]:
     out = []
+    d = study(MD_DT)
+    if d is not None:
+        pts = sorted(d.summary["points"], key=lambda p: p["params"]["model.dt"])
+        z = z_diff(mean_se(pts[-1], "flow_rate"), mean_se(pts[0], "flow_rate"))
+        out.append(
+            (
+                f"(our check) MD `J_o` does not depend on `dt` up to {pts[-1]['params']['model.dt']:g}",
+                f"`dt` = {pts[-1]['params']['model.dt']:g} against {pts[0]['params']['model.dt']:g}: {z:+.1f} SE",
+                "holds" if abs(z) < Z_ONE else "does not hold",
+                f"{MD_DT}/",
+            )
+        )
     for claim in md_peak_claims(MD_ROUND, "mono, round obstacle", 1.0, (12, 12)):
         out.append((*claim, MD_ROUND))
     for claim in md_peak_claims(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12)):
