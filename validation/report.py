@@ -887,6 +887,16 @@ def block_eos() -> str:
                 lead, folder = "| | | | |", ""
             rows.append(f"{lead} {src} {ref:.4f} | {z:+.1f} | {folder} |")
         notes.append(f"- {s.provenance()}")
+    big, small = study(EOS[-1][0]), study(EOS_FINITE)
+    if big and small:
+        a, b = pressure_of(big), pressure_of(small)
+        d = (b["beta_p"] - a["beta_p"], math.hypot(a["beta_p_stderr"], b["beta_p_stderr"]))
+        notes.append(
+            f"- Finite size at 0.698: {_discs(small)} discs minus {_discs(big)} give "
+            f"{fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE): no effect at this precision."
+            if abs(d[0]) < Z_ONE * d[1]
+            else f"- Finite size at 0.698: {_discs(small)} discs minus {_discs(big)} give {fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE)."
+        )
     return "\n".join(rows + [""] + notes) if notes else "\n".join(rows)
 
 
