@@ -34,7 +34,6 @@ import os
 import re
 import subprocess
 import sys
-import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -901,8 +900,12 @@ def block_eos() -> str:
 
 
 def _discs(s: Study) -> int:
-    scenario = tomllib.loads((VALIDATION / s.name / "scenario.toml").read_text())
-    return sum(p["count"] for p in scenario["particles"])
+    text = (VALIDATION / s.name / "scenario.toml").read_text()
+    try:
+        import tomllib  # Python 3.11 and later
+    except ImportError:  # the resolved scenario writes `count = N` in each [[particles]]
+        return sum(int(m) for m in re.findall(r"^count = (\d+)$", text, re.M))
+    return sum(p["count"] for p in tomllib.loads(text)["particles"])
 
 
 # ---------------------------------------------------------------- claims
