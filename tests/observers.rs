@@ -662,3 +662,59 @@ fn the_sdf_pressure_refuses_a_hopper() {
         "{err}"
     );
 }
+
+#[test]
+fn the_sdf_of_a_square_lattice_is_one_bin() {
+    // 20 × 20 discs of diameter 1 at spacing 1.005 fill a periodic box of
+    // side 20.1: every disc's nearest neighbours touch it at x = 1 −
+    // 1/1.005 = 0.004975, in bin 49 of 1e-4, so s is 1/dx there and 0
+    // elsewhere. Moves of 1e-12 keep the lattice in place. (The minimum
+    // images are tested by the liquid's pressure: without them the discs
+    // near an edge would miss neighbours and Z would come out percents low.)
+    let lattice = r#"
+name = "sdf-lattice"
+seed = 3
+
+[[particles]]
+count = 400
+diameter = 1.0
+
+[[boundaries]]
+type = "PeriodicBox"
+width = 20.1
+height = 20.1
+
+[placement]
+type = "Lattice"
+spacing = 1.005
+velocity = 0.0
+
+[model]
+type = "MonteCarlo"
+proposal = { type = "UniformDisc", radius = 1e-12 }
+
+[run]
+warmup = 0
+measure = 20
+replicas = 1
+clog_time = inf
+
+[[observers]]
+type = "Pressure"
+every = 10
+"#;
+    let (_out, summary) = run_text(lattice, &[]);
+    let p = &summary["points"][0]["observers"]["Pressure"];
+    let s: Vec<f64> = p["sdf"]["s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(p["samples"], 2);
+    assert_eq!(s.len(), 200);
+    for (k, v) in s.iter().enumerate() {
+        let want = if k == 49 { 1e4 } else { 0.0 };
+        assert!((v - want).abs() < 1e-6, "bin {k}: {v}, expected {want}");
+    }
+}
