@@ -765,17 +765,35 @@ def md_claims() -> list[tuple[str, str, str, str]]:
 
 
 def block_md_hypotheses() -> str:
-    rows = ["| hypothesis | `J_o` | peak `J_a/J_o` (H/d) | folder |", "|---|---|---|---|"]
+    """Each hypothesis run against the paper's MD curve: its peak (the paper:
+    a local peak below 1 at H/d 11 to 12; 11.4 for the mixture) and
+    `J_a/J_o` at H/d = 10 (the paper: about 0.6 or more)."""
+    rows = [
+        "| hypothesis | `J_o` | `J_a/J_o` at H/d = 10 | peak `J_a/J_o` (H/d) | onto the paper's curve? | folder |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, what in MD_HYPOTHESES:
         s = study(name)
         if s is None:
-            rows.append(f"| {what} | not run yet | — | `{name}/` |")
+            rows.append(f"| {what} | not run yet | — | — | — | `{name}/` |")
             continue
         scale = D_LARGE if "bidisperse" in name else 1.0
         c = md_curve(s)
-        pk = c.peak(MD_WINDOW[0] * scale, MD_WINDOW[1] * scale)
-        peak = f"{fmt(*mean_se(pk, 'normalized'))} ({pk['params'][HEIGHT] / scale:.3g})" if pk else "—"
-        rows.append(f"| {what} | {fmt(*mean_se(s.summary['references'][0], 'flow_rate'), digits=4)} | {peak} | `{name}/` |")
+        lo, hi = MD_WINDOW[0] * scale, MD_WINDOW[1] * scale
+        pk = c.peak(lo, hi) if has_local_peak(c, lo, hi) else None
+        at10 = next((p for p in c.usable() if abs(p["params"][HEIGHT] / scale - 10.0) < 1e-9), None)
+        v10 = mean_se(at10, "normalized") if at10 else (math.nan, math.nan)
+        where = (11.4, 11.4) if scale != 1.0 else (11.0, 12.0)
+        on = (
+            pk is not None
+            and where[0] - 0.5 <= pk["params"][HEIGHT] / scale <= where[1] + 0.5
+            and v10[0] + Z_ONE * v10[1] >= 0.6
+        )
+        peak = f"{fmt(*mean_se(pk, 'normalized'))} ({pk['params'][HEIGHT] / scale:.3g})" if pk else "no local peak"
+        rows.append(
+            f"| {what} | {fmt(*mean_se(s.summary['references'][0], 'flow_rate'), digits=4)} | {fmt(*v10)} | {peak} | "
+            f"{'yes' if on else 'no'} | `{name}/` |"
+        )
     return "\n".join(rows)
 
 
