@@ -383,3 +383,32 @@ fn a_snapshot_draws_the_arch_the_clogging_observer_finds() {
         "the arch is not drawn"
     );
 }
+
+#[test]
+fn a_folder_run_with_a_table_override_can_be_plotted_and_resumed() {
+    // the override is recorded in run.json on one line, so `plot` and a
+    // rerun into the folder read it back
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "run",
+        &small(),
+        "--set",
+        "observers.0={type = \"EgressIntervals\"}",
+        "--out",
+        "o",
+        "--quiet",
+    ];
+    let o = discflow(dir.path(), &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let record = std::fs::read_to_string(dir.path().join("o/run.json")).unwrap();
+    assert!(
+        record.contains(r#""observers.0={ type = \"EgressIntervals\" }""#),
+        "{record}"
+    );
+    std::fs::remove_file(dir.path().join("o/ccdf-egress-intervals.png")).unwrap();
+    let p = discflow(dir.path(), &["plot", "o"]);
+    assert!(p.status.success(), "{}", stderr(&p));
+    assert!(dir.path().join("o/ccdf-egress-intervals.png").exists());
+    let again = discflow(dir.path(), &args);
+    assert!(again.status.success(), "{}", stderr(&again));
+}

@@ -225,17 +225,11 @@ impl Override {
         }
     }
 
-    /// `PATH=VALUE` with the value in TOML, as `Override::parse` reads it.
+    /// `PATH=VALUE` with the value in TOML, as `Override::parse` reads it:
+    /// on one line, a table inline (`{ type = "Kick" }`), so that a run's
+    /// record of its overrides can be read back (`discflow plot`, resume).
     pub fn to_arg(&self) -> String {
-        let mut t = toml::Table::new();
-        t.insert("v".into(), self.value.clone());
-        let text = toml::to_string(&t).unwrap_or_default();
-        let value = text
-            .trim()
-            .strip_prefix("v = ")
-            .unwrap_or(text.trim())
-            .to_string();
-        format!("{}={value}", self.path)
+        format!("{}={}", self.path, self.value)
     }
 
     /// Writes the value into `doc`, creating missing tables on the way.
@@ -514,5 +508,28 @@ mod tests {
         );
         assert!(Override::parse("run.measure").is_err());
         assert!(Override::parse("run.measure=[1,").is_err());
+    }
+
+    #[test]
+    fn every_override_reads_back_from_its_argument() {
+        for arg in [
+            "x=1",
+            "run.measure=0.5",
+            "run.name=\"a b\"",
+            "sweep.\"boundaries.1.height\"=[9.0, 13.5]",
+            "observers.0={type = \"EgressIntervals\"}",
+            "observers.1={type = \"HitStatistics\", every = 10}",
+            "companions=[{name = \"cut\", copy = {\"boundaries.0.cut\" = \"boundaries.1.height\"}}]",
+        ] {
+            let o = Override::parse(arg).unwrap();
+            let back = o.to_arg();
+            assert!(!back.contains('\n'), "{arg} -> {back}");
+            let again = Override::parse(&back).unwrap_or_else(|e| panic!("{arg} -> {back}: {e}"));
+            assert_eq!(
+                (again.path, again.value),
+                (o.path, o.value),
+                "{arg} -> {back}"
+            );
+        }
     }
 }
