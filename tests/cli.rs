@@ -385,9 +385,9 @@ fn a_snapshot_draws_the_arch_the_clogging_observer_finds() {
 }
 
 #[test]
-fn a_folder_run_with_a_table_override_can_be_plotted_and_resumed() {
-    // the override is recorded in run.json on one line, so `plot` and a
-    // rerun into the folder read it back
+fn a_folder_run_with_a_table_override_can_be_plotted_and_rerun() {
+    // the override is recorded in run.json on one line, so `plot` reads it
+    // back, and a rerun into the folder resumes
     let dir = tempfile::tempdir().unwrap();
     let args = [
         "run",
