@@ -929,6 +929,15 @@ def _discs(s: Study) -> int:
 # ---------------------------------------------------------------- claims
 
 
+def claim_rows(name: str, label: str, verdicts) -> list[str]:
+    """The claims table's rows of one folder: `verdicts(study)`, or one row
+    saying it has not run."""
+    s = study(name)
+    if s is None:
+        return [f"| {label} | not run yet | — | `{name}/` |"]
+    return [f"| {claim} | {number} | {verdict} | `{name}/` |" for claim, number, verdict in verdicts(s)]
+
+
 def block_claims() -> str:
     rows = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
     if (VALIDATION / FIG1B / "snapshot.png").is_file():
@@ -948,25 +957,14 @@ def block_claims() -> str:
     else:
         for claim, number, verdict in fig3_verdicts(fig3_curves(s)):
             rows.append(f"| Fig. 3, {claim} | {number} | {verdict} | `{FIG3}/` |")
-    for name, alpha in ((FIG4A, 0.333), (FIG5A, 0.439)):
-        s = study(name)
-        if s is None:
-            rows.append(f"| Fig. {'4a' if alpha == 0.333 else '5a'} (α = {alpha}): `J_a/J_o` and `J_i/J_o` | not run yet | — | `{name}/` |")
-            continue
-        for claim, number, verdict in ji_verdicts(s, alpha):
-            rows.append(f"| {claim} | {number} | {verdict} | `{name}/` |")
+    for name, fig, alpha in ((FIG4A, "4a", 0.333), (FIG5A, "5a", 0.439)):
+        rows += claim_rows(name, f"Fig. {fig} (α = {alpha}): `J_a/J_o` and `J_i/J_o`", lambda s, a=alpha: ji_verdicts(s, a))
     for claim, number, verdict, folder in md_claims():
         folders = ", ".join(f"`{f.strip().rstrip('/')}/`" for f in folder.split(","))
         rows.append(f"| {claim} | {number} | {verdict} | {folders} |")
-    ccdfs = {}
-    for name, alpha in ((FIG4B, 0.333), (FIG5B, 0.439)):
-        s = study(name)
-        ccdfs[alpha] = s
-        if s is None:
-            rows.append(f"| Fig. {'4b' if alpha == 0.333 else '5b'} (α = {alpha}): the CCDF of egress intervals | not run yet | — | `{name}/` |")
-            continue
-        for claim, number, verdict in ccdf_verdicts(s, alpha):
-            rows.append(f"| {claim} | {number} | {verdict} | `{name}/` |")
+    ccdfs = {0.333: study(FIG4B), 0.439: study(FIG5B)}
+    for name, fig, alpha in ((FIG4B, "4b", 0.333), (FIG5B, "5b", 0.439)):
+        rows += claim_rows(name, f"Fig. {fig} (α = {alpha}): the CCDF of egress intervals", lambda s, a=alpha: ccdf_verdicts(s, a))
     if all(ccdfs.values()):
         v = hit_verdict(ccdfs[0.333], ccdfs[0.439])
         if v:
@@ -993,7 +991,7 @@ def block_claims() -> str:
 
 BLOCKS = {
     "claims": block_claims,
-    "campaign": lambda: block_campaign(),
+    "campaign": lambda: block_campaign(),  # defined below BLOCKS
     "eos": block_eos,
     "fig2": lambda: block_of(FIG2, fig2_table),
     "fig3": block_fig3,
