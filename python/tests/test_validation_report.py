@@ -1,20 +1,23 @@
 """validation/report.py: VALIDATION.md agrees with the committed data, and
 the verdicts follow the numbers."""
 
-import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "validation"))
+
+from reporting import curve, document, fig3, folders  # noqa: E402
 
 
-def load_report():
-    spec = importlib.util.spec_from_file_location("report", ROOT / "validation" / "report.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture
+def validation_at(monkeypatch):
+    """Point the report at another validation/ folder for one test."""
+    return lambda where: monkeypatch.setattr(folders, "VALIDATION", where)
 
 
 def test_validation_md_agrees_with_the_committed_data():
@@ -53,8 +56,7 @@ def write_study(folder, points):
     )
 
 
-def test_verdicts_follow_the_numbers(tmp_path):
-    report = load_report()
+def test_verdicts_follow_the_numbers(tmp_path, validation_at):
     heights = [12.0, 13.0, 13.5, 14.0, 15.0, 16.0, 20.0]
     # α = 0.128: up to 1.05 at 13.5, down to 1.00 (a peak above 1, falling
     # by 25 of its standard errors); α = 0.439: rising throughout
@@ -62,48 +64,63 @@ def test_verdicts_follow_the_numbers(tmp_path):
     rising = [0.8, 0.85, 0.9, 0.95, 0.98, 1.0, 1.0]
     points = [point(0.128, h, r, 0.002) for h, r in zip(heights, peaked)]
     points += [point(0.439, h, r, 0.002, clogged=4 if h == 12.0 else 0) for h, r in zip(heights, rising)]
-    write_study(tmp_path / report.FIG3, points)
-    report.VALIDATION = tmp_path
-    verdicts = {claim: (number, verdict) for claim, number, verdict in report.fig3_verdicts(report.fig3_curves(report.study(report.FIG3)))}
+    write_study(tmp_path / fig3.FIG3, points)
+    validation_at(tmp_path)
+    verdicts = {claim: (number, verdict) for claim, number, verdict in fig3.fig3_verdicts(fig3.fig3_curves(folders.study(fig3.FIG3)))}
     assert verdicts["α = 0.128: local peak **above** 1"][1] == "reproduced"
     assert verdicts["α = 0.439: no peak, `J_a/J_o` increasing in H/d"][1] == "reproduced"
     # clogged 4/56 at 0.439 against 0/56 at 0.128: not "worse at weaker driving"
     assert verdicts["clogging is worse at weaker driving"][1] == "not reproduced"
     # the point where half the replicas clogged is shown but not used
-    table = report.block_fig3()
+    table = fig3.block_fig3()
     assert "| 12 | 0.900 ± 0.002 | — (4/8 clogged) |" in table, table
     assert "- α = 0.439, H/d = 12: 4/8 clogged; `J_a/J_o` 0.800 without them, 0.800 with them (not used: most clogged)" in table
 
     # the same curve within its errors of flat: no peak
     flat = [point(0.128, h, 1.0 + 0.001 * (k % 2), 0.002) for k, h in enumerate(heights)]
-    write_study(tmp_path / "flat" / report.FIG3, flat)
-    report.VALIDATION = tmp_path / "flat"
-    verdicts = report.fig3_verdicts(report.fig3_curves(report.study(report.FIG3)))
+    write_study(tmp_path / "flat" / fig3.FIG3, flat)
+    validation_at(tmp_path / "flat")
+    verdicts = fig3.fig3_verdicts(fig3.fig3_curves(folders.study(fig3.FIG3)))
     assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == ["not reproduced"]
 
 
-def test_check_fails_when_the_document_drifts(tmp_path):
-    report = load_report()
+def test_check_fails_when_the_document_drifts(tmp_path, monkeypatch):
     doc = tmp_path / "VALIDATION.md"
     text = (ROOT / "VALIDATION.md").read_text()
     drifted = text.replace("<!-- report: eos -->\n", "<!-- report: eos -->\n| a number typed by hand |\n", 1)
     assert drifted != text
     doc.write_text(drifted)
-    report.DOCUMENT = doc
-    assert report.main(["report.py", "--check"]) == 1
-    assert report.main(["report.py", "--write"]) == 0
+    monkeypatch.setattr(document, "DOCUMENT", doc)
+    assert document.main(["report.py", "--check"], "usage") == 1
+    assert document.main(["report.py", "--write"], "usage") == 0
     assert doc.read_text() == text
 
 
 def test_the_ji_crossing_is_interpolated_with_its_error():
-    report = load_report()
 
     def at(h, r, se):
         return {"params": {"boundaries.1.height": h}, "companions": {"cut": {"normalized": {"mean": r, "stderr": se}}}}
 
     # 0.9 at 11, 1.1 at 12: 1 is reached at 11.5; dH/dr = 0.5 / 0.2 per
     # side, so the error is hypot(2.5 × 0.01, 2.5 × 0.01)
-    h, dh = report.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01), at(12, 1.1, 0.01), at(13, 1.2, 0.01)])
+    h, dh = curve.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01), at(12, 1.1, 0.01), at(13, 1.2, 0.01)])
     assert abs(h - 11.5) < 1e-12
     assert abs(dh - 2.5 * 0.01 * 2**0.5) < 1e-12
-    assert report.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01)]) is None
+    assert curve.crossing([at(10, 0.7, 0.01), at(11, 0.9, 0.01)]) is None
+
+
+def test_the_report_refits_beverloo_as_discflow_does():
+    """The report refits Beverloo's law to a subset of the widths, which the
+    run's analyses did not fit; on all widths it must give discflow's
+    BeverlooFit numbers (kept in fits.txt) for both β fixed and β free."""
+    from reporting import beyond
+
+    for name in beyond.BEVERLOO:
+        w, j, se = beyond.beverloo_curve(name)
+        fits = beyond.discflow_fits(name)
+        assert len(fits) == 2
+        for f in fits:
+            mine = beyond.beverloo_refit(w, j, se, beta=None if f["beta_stderr"] is not None else 1.5)
+            for key in ("C", "k", "beta", "chi2", "C_stderr", "k_stderr"):
+                assert abs(mine[key] - f[key]) <= 1e-8 * abs(f[key]), (name, f["label"], key, mine[key], f[key])
+            assert mine["dof"] == f["dof"]

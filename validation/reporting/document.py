@@ -1,0 +1,84 @@
+"""VALIDATION.md's generated blocks: finding them, regenerating them, and the
+command line of validation/report.py."""
+
+from __future__ import annotations
+
+import difflib
+import os
+import re
+import subprocess
+import sys
+
+from . import beyond, campaign, eos, fig1b2, fig3, fig4a5a, fig4b5b6, md_appendix, multi_egress
+from .folders import ROOT, folder
+
+# In the claims table's order.
+PARTS = [fig1b2, fig3, fig4a5a, fig4b5b6, multi_egress, md_appendix, beyond, eos, campaign]
+
+DOCUMENT = ROOT / "VALIDATION.md"
+
+
+def block_claims() -> str:
+    """The table that opens VALIDATION.md: each part's claims, in order."""
+    rows = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
+    for part in PARTS:
+        rows += part.claims()
+    return "\n".join(rows)
+
+
+BLOCKS = {"claims": block_claims}
+for _part in PARTS:
+    BLOCKS.update(_part.BLOCKS)
+
+MARKER = re.compile(r"<!-- report: ([\w-]+) -->\n(.*?)<!-- end report: \1 -->", re.S)
+
+
+def regenerate(text: str) -> tuple[str, list[str]]:
+    """The document with every block regenerated, and the names of unknown blocks."""
+    unknown = []
+
+    def replace(m: re.Match) -> str:
+        name = m.group(1)
+        if name not in BLOCKS:
+            unknown.append(name)
+            return m.group(0)
+        return f"<!-- report: {name} -->\n{BLOCKS[name]().rstrip()}\n<!-- end report: {name} -->"
+
+    return MARKER.sub(replace, text), unknown
+
+
+def redraw_figures() -> None:
+    binary = os.environ.get("DISCFLOW", str(ROOT / "target/release/discflow"))
+    for summary in sorted(folder().glob("*/summary.json")):
+        subprocess.run([binary, "plot", str(summary.parent)], check=True)
+
+
+def main(argv: list[str], usage: str) -> int:
+    mode = argv[1] if len(argv) > 1 else "--diff"
+    if mode not in ("--diff", "--write", "--check", "--figures"):
+        print(usage, file=sys.stderr)
+        return 2
+    if mode == "--figures":
+        redraw_figures()
+        mode = "--write"
+    old = DOCUMENT.read_text()
+    new, unknown = regenerate(old)
+    if unknown:
+        print(f"VALIDATION.md: unknown report blocks {unknown}; known: {sorted(BLOCKS)}", file=sys.stderr)
+        return 1
+    missing = sorted(set(BLOCKS) - {m.group(1) for m in MARKER.finditer(old)})
+    if missing:
+        print(f"VALIDATION.md: no block for {missing}", file=sys.stderr)
+        return 1
+    if mode == "--write":
+        DOCUMENT.write_text(new)
+        return 0
+    if new == old:
+        print("VALIDATION.md agrees with validation/")
+        return 0
+    diff = difflib.unified_diff(old.splitlines(), new.splitlines(), "VALIDATION.md", "regenerated", lineterm="")
+    print("\n".join(diff))
+    if mode == "--check":
+        print("\nVALIDATION.md disagrees with the data in validation/: run python3 validation/report.py --write", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,174 @@
+"""Fig. 3: `J_a/J_o` against the obstacle's height for the six driving
+strengths, with clogged and over-dispersed points shown apart."""
+
+from __future__ import annotations
+
+from .curve import ALPHA, HEIGHT, Curve, has_local_peak
+from .folders import Study, claim_rows, pending, study
+from .stats import Z_MANY, Z_ONE, dispersion, fmt, mean_se, z_diff, z_prop
+
+FIG3 = "fig3-driving-strength"
+DISPERSED = 4.0  # dispersion above which a point's replicas are listed
+
+
+def fig3_curves(s: Study) -> list[Curve]:
+    refs = s.summary["references"]
+    by_alpha: dict[float, list[dict]] = {}
+    for p in s.summary["points"]:
+        by_alpha.setdefault(p["params"][ALPHA], []).append(p)
+    return [Curve(a, pts, refs[pts[0]["reference"]]) for a, pts in sorted(by_alpha.items())]
+
+
+def fig3_table(curves: list[Curve]) -> str:
+    heights = [p["params"][HEIGHT] for p in curves[0].points]
+    head = "| H/d | " + " | ".join(f"α = {c.alpha}" for c in curves) + " |"
+    rows = [head, "|---|" + "---|" * len(curves)]
+    for i, h in enumerate(heights):
+        cells = []
+        for c in curves:
+            p = c.points[i]
+            clog = f" ({p['clogged']}/{p['runs']} clogged)" if p["clogged"] else ""
+            if p not in c.usable():
+                cells.append(f"—{clog}")
+            else:
+                mark = " ‡" if dispersion(p) > DISPERSED else ""
+                cells.append(fmt(*mean_se(p, "normalized")) + mark + clog)
+        rows.append(f"| {h:g} | " + " | ".join(cells) + " |")
+    jo = [fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves]
+    rows.append("| `J_o` | " + " | ".join(jo) + " |")
+    return "\n".join(rows)
+
+
+def fig3_peaks(curves: list[Curve]) -> str:
+    rows = [
+        "| α | peak H/d (12.5–15) | peak `J_a/J_o` | peak − 1 (SE) | largest later fall of `J_a` (SE) | clogged replicas |",
+        "|---|---|---|---|---|---|",
+    ]
+    for c in curves:
+        pk = c.peak()
+        clogged, runs = c.clogged()
+        if pk is None:
+            rows.append(f"| {c.alpha} | — | — | — | — | {clogged}/{runs} |")
+            continue
+        r = mean_se(pk, "normalized")
+        drop = c.largest_drop(after=pk["params"][HEIGHT])
+        fall = f"{drop[0]:.1f} ({drop[1]['params'][HEIGHT]:g} → {drop[2]['params'][HEIGHT]:g})" if drop else "—"
+        rows.append(
+            f"| {c.alpha} | {pk['params'][HEIGHT]:g} | {fmt(*r)} | {(r[0] - 1) / r[1]:+.1f} | {fall} | {clogged}/{runs} |"
+        )
+    return "\n".join(rows)
+
+
+def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
+    """(the paper's claim, discflow's number, verdict) for Fig. 3's sentences."""
+    by = {c.alpha: c for c in curves}
+    out = []
+
+    def peak_value(c):
+        return mean_se(c.peak(), "normalized")
+
+    for alphas, claim, want in [
+        ((0.062, 0.083), "mild local peak **below** 1 near H/d = 13.5", "below"),
+        ((0.128, 0.222), "local peak **above** 1", "above"),
+    ]:
+        for a in alphas:
+            c = by.get(a)
+            if c is None or c.peak() is None:
+                continue
+            r = peak_value(c)
+            z = (r[0] - 1) / r[1]
+            local = has_local_peak(c)
+            side = "below" if z < -Z_ONE else "above" if z > Z_ONE else "at"
+            ok = local and side == want
+            number = f"max {fmt(*r)} at {c.peak()['params'][HEIGHT]:g} ({z:+.1f} SE from 1); " + (
+                "falls after it" if local else "no significant fall after it"
+            )
+            out.append((f"α = {a}: {claim}", number, "reproduced" if ok else "not reproduced"))
+    c333, others = by.get(0.333), [by[a] for a in (0.128, 0.222) if a in by]
+    if c333 is not None and c333.peak() is not None and others:
+        zs = [z_diff(peak_value(c333), peak_value(o)) for o in others]
+        number = f"peak {fmt(*peak_value(c333))}; against 0.128, 0.222: " + ", ".join(f"{z:+.1f} SE" for z in zs)
+        ok = has_local_peak(c333) and all(z < -Z_ONE for z in zs)
+        out.append(("α = 0.333: peak slightly lower than at 0.128 and 0.222", number, "reproduced" if ok else "not reproduced"))
+    c439 = by.get(0.439)
+    if c439 is not None:
+        drop = c439.largest_drop()
+        number = f"largest fall anywhere {drop[0]:.1f} SE" if drop else "—"
+        ok = drop is None or drop[0] < Z_MANY
+        out.append(("α = 0.439: no peak, `J_a/J_o` increasing in H/d", number, "reproduced" if ok else "not reproduced"))
+    if len(curves) >= 2:
+        lo, hi = curves[0], curves[-1]
+        (cl, nl), (ch, nh) = lo.clogged(), hi.clogged()
+        out.append(
+            (
+                "clogging is worse at weaker driving",
+                f"clogged replicas {cl}/{nl} at α = {lo.alpha}, {ch}/{nh} at α = {hi.alpha}",
+                "reproduced" if cl / nl > ch / nh and z_prop(cl, nl, ch, nh) > Z_ONE else "not reproduced",
+            )
+        )
+    return out
+
+
+def bimodal_list(curves: list[Curve]) -> str:
+    lines = []
+    for c in curves:
+        for p in c.usable():
+            d = dispersion(p)
+            if d > DISPERSED:
+                values = ", ".join(f"{r['flow_rate'] / c.reference['flow_rate']['mean']:.2f}" for r in p["replicas"] if not r["clogged"])
+                lines.append(f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g} (dispersion {d:.0f}): {values}")
+    if not lines:
+        return "No point's replicas are over-dispersed."
+    return "Points marked ‡, each replica's `J_a/J_o` (the mean ± SE above does not describe these):\n\n" + "\n".join(lines)
+
+
+def clog_effect(curves: list[Curve]) -> str:
+    """For each point where some replicas clogged: the mean of the ones that
+    flowed (reported) against the mean of all (what keeping them would give)."""
+    lines = []
+    for c in curves:
+        jo = c.reference["flow_rate"]["mean"]
+        for p in c.points:
+            if not p["clogged"] or not jo:
+                continue
+            flowing = [r["flow_rate"] for r in p["replicas"] if not r["clogged"]]
+            every = [r["flow_rate"] for r in p["replicas"]]
+            kept = f"{sum(flowing) / len(flowing) / jo:.3f}" if flowing else "—"
+            lines.append(
+                f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g}: {p['clogged']}/{p['runs']} clogged; "
+                f"`J_a/J_o` {kept} without them, {sum(every) / len(every) / jo:.3f} with them"
+                + ("" if p in c.usable() else " (not used: most clogged)")
+            )
+    if not lines:
+        return "No replica clogged."
+    return "Where replicas clogged, and what leaving them out does to the mean:\n\n" + "\n".join(lines)
+
+
+def block_fig3() -> str:
+    s = study(FIG3)
+    if s is None:
+        return pending(FIG3)
+    curves = fig3_curves(s)
+    return "\n\n".join(
+        [
+            s.provenance(),
+            fig3_table(curves),
+            "—: most replicas clogged (their mean would be biased towards the replicas "
+            "that flowed; not used below). ‡: the replicas' egress counts are "
+            f"over-dispersed (variance over mean > {DISPERSED:g}), listed below.",
+            fig3_peaks(curves),
+            clog_effect(curves),
+            bimodal_list(curves),
+        ]
+    )
+
+
+def claims() -> list[str]:
+    return claim_rows(
+        FIG3,
+        "Fig. 3: the six driving strengths",
+        lambda s: [(f"Fig. 3, {claim}", number, verdict) for claim, number, verdict in fig3_verdicts(fig3_curves(s))],
+    )
+
+
+BLOCKS = {"fig3": block_fig3}

@@ -1,0 +1,143 @@
+"""Figs. 4b, 5b and 6: the CCDFs of the intervals between egress events and
+of the runs of failed moves, at the heights the paper letters A to H."""
+
+from __future__ import annotations
+
+import math
+
+from .curve import HEIGHT
+from .folders import Study, block_of, claim_rows, study
+from .stats import Z_MANY, Z_ONE, z_diff
+
+FIG4B, FIG5B = "fig4b-ccdf-alpha333", "fig5b-ccdf-alpha439"
+TAUS = (50, 100)  # cycles: a few mean egress intervals (about 20 at these α)
+NU = 10  # failed moves in a row, for P(|n_hit| >= ν)
+
+
+def tail_at(result: dict, x: int) -> tuple[float, float]:
+    """P(X >= x) of a pooled CCDF and its standard error, read off its 95%
+    band (the upper edge, which is not clamped at 0)."""
+    xs, ps, up = result["ccdf"]["x"], result["ccdf"]["p"], result["band"]["upper"]
+    k = next((i for i, v in enumerate(xs) if v >= x), None)
+    if k is None:
+        return 0.0, 0.0
+    return ps[k], (up[k] - ps[k]) / 1.96
+
+
+def heights_lettered(s: Study) -> list[tuple[str, dict]]:
+    points = sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT])
+    return [(chr(ord("A") + k), p) for k, p in enumerate(points)]
+
+
+def ccdf_table(s: Study) -> str:
+    head = "| | " + " | ".join(f"{l} ({p['params'][HEIGHT]:g})" for l, p in heights_lettered(s)) + " |"
+    rows = [head, "|---|" + "---|" * len(heights_lettered(s))]
+    for tau in TAUS:
+        cells = []
+        for _, p in heights_lettered(s):
+            o = p.get("observers", {}).get("EgressIntervals")
+            cells.append("—" if o is None or not o["ccdf"]["x"] else "{:.2e} ± {:.1e}".format(*tail_at(o, tau)))
+        rows.append(f"| P(Δt ≥ {tau}) | " + " | ".join(cells) + " |")
+    cells = []
+    for _, p in heights_lettered(s):
+        o = p.get("observers", {}).get("HitStatistics")
+        cells.append("—" if o is None or not o["ccdf"]["x"] else "{:.2e} ± {:.1e}".format(*tail_at(o, NU)))
+    rows.append(f"| P(\\|n_hit\\| ≥ {NU}) | " + " | ".join(cells) + " |")
+    clogged = ", ".join(f"{l}: {p['clogged']}/{p['runs']}" for l, p in heights_lettered(s) if p["clogged"])
+    events = sum(p.get("observers", {}).get("EgressIntervals", {}).get("events", 0) for p in s.summary["points"])
+    note = f"{events} egress events in all. " + (f"Replicas that clogged (left out): {clogged}." if clogged else "No replica clogged.")
+    return "\n".join(rows) + "\n\n" + note
+
+
+def ccdf_tails(s: Study, tau: int) -> dict[str, tuple[float, float]]:
+    return {
+        l: tail_at(p["observers"]["EgressIntervals"], tau)
+        for l, p in heights_lettered(s)
+        if p.get("observers", {}).get("EgressIntervals", {}).get("ccdf", {}).get("x")
+    }
+
+
+def ccdf_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
+    t = ccdf_tails(s, 100)
+    out = []
+    if not all(k in t for k in "ABCDE"):
+        return [(f"α = {alpha}: the CCDF ranges A–B–C, C–D–E, E–H", "heights missing or without egress", "not testable")]
+    falls = [z_diff(t[a], t[b]) for a, b in (("A", "B"), ("B", "C"))]
+    out.append(
+        (
+            f"α = {alpha}: P(Δt ≥ τ) falls along A–B–C",
+            "P(Δt ≥ 100) changes A→B {:+.1f} SE, B→C {:+.1f} SE".format(*(-z for z in falls)),
+            "reproduced" if all(z > Z_ONE for z in falls) else "not reproduced",
+        )
+    )
+    rise = max(z_diff(t[x], t["C"]) for x in "DE")
+    if alpha == 0.333:
+        out.append(
+            (
+                "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)",
+                f"largest rise from C, at D or E: {rise:+.1f} SE",
+                "reproduced" if rise > Z_ONE else "not reproduced",
+            )
+        )
+    else:
+        out.append(
+            (
+                f"α = {alpha}: no such rise after C",
+                f"largest rise from C, at D or E: {rise:+.1f} SE",
+                "reproduced" if rise < Z_ONE else "not reproduced",
+            )
+        )
+    far = [k for k in "EFGH" if k in t]
+    spread = max((abs(z_diff(t[a], t[b])) for i, a in enumerate(far) for b in far[i + 1 :]), default=0.0)
+    out.append(
+        (
+            f"α = {alpha}: no clear trend along E–F–G–H",
+            f"largest difference between two of them: {spread:.1f} SE",
+            "reproduced" if spread < Z_MANY else "not reproduced",
+        )
+    )
+    return out
+
+
+def hit_spread(s: Study) -> tuple[float, float] | None:
+    """ln(max/min) over the heights of P(|n_hit| >= NU), with its error."""
+    vals = []
+    for _, p in heights_lettered(s):
+        o = p.get("observers", {}).get("HitStatistics")
+        if o and o["ccdf"]["x"]:
+            v, se = tail_at(o, NU)
+            if v > 0:
+                vals.append((v, se))
+    if len(vals) < 2:
+        return None
+    hi, lo = max(vals), min(vals)
+    return math.log(hi[0] / lo[0]), math.hypot(hi[1] / hi[0], lo[1] / lo[0])
+
+
+def hit_verdict(a: Study, b: Study) -> tuple[str, str, str] | None:
+    sa, sb = hit_spread(a), hit_spread(b)
+    if sa is None or sb is None:
+        return None
+    z = z_diff(sa, sb)
+    return (
+        "Fig. 6: P(\\|n_hit\\| ≥ ν) varies more across the heights at α = 0.333 than at 0.439",
+        f"ln(max/min) at ν = {NU}: {sa[0]:.2f} ± {sa[1]:.2f} against {sb[0]:.2f} ± {sb[1]:.2f} ({z:+.1f} SE)",
+        "reproduced" if z > Z_ONE else "not reproduced",
+    )
+
+
+def claims() -> list[str]:
+    rows = []
+    for name, fig, alpha in ((FIG4B, "4b", 0.333), (FIG5B, "5b", 0.439)):
+        rows += claim_rows(name, f"Fig. {fig} (α = {alpha}): the CCDF of egress intervals", lambda s, a=alpha: ccdf_verdicts(s, a))
+    a, b = study(FIG4B), study(FIG5B)
+    v = hit_verdict(a, b) if a and b else None
+    if v:
+        rows.append(f"| {v[0]} | {v[1]} | {v[2]} | `{FIG4B}/`, `{FIG5B}/` |")
+    return rows
+
+
+BLOCKS = {
+    "fig4b": lambda: block_of(FIG4B, ccdf_table),
+    "fig5b": lambda: block_of(FIG5B, ccdf_table),
+}

@@ -1,0 +1,226 @@
+"""The MD appendix: `J_a/J_o` for the soft discs (monodisperse with a round
+or flat obstacle, bidisperse), `J_o`'s independence of `dt`, and the
+hypotheses that might move the MD curve onto the paper's."""
+
+from __future__ import annotations
+
+import math
+
+from .curve import HEIGHT, Curve, companion, crossing, has_local_peak
+from .folders import Study, block_of, study
+from .stats import Z_ONE, fmt, mean_se, z_diff
+
+MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
+MD_HYPOTHESES = [
+    ("md-hyp-damping-reduced-mass", "damping on the reduced mass (LAMMPS `gran/hooke`)"),
+    ("md-hyp-bidisperse-equal-mass", "equal masses in the mixture"),
+    ("md-hyp-bidisperse-obstacle-small-units", "the mixture's obstacle 9.296 small diameters"),
+]
+D_LARGE = 1.4  # the mixture's heights are in small diameters; the paper's axis is H/d_l
+MD_WINDOW = (8.0, 16.0)  # where the paper's MD peaks are (H/d 11 to 12)
+
+
+def md_curve(s: Study) -> Curve:
+    return Curve(0.0, s.summary["points"], s.summary["references"][0])
+
+
+def md_table(s: Study, scale: float = 1.0) -> str:
+    has_ji = any(companion(p) for p in s.summary["points"])
+    head = "| H/d | `J_a` | `J_a/J_o` | clogged |" + (" `J_i/J_o` |" if has_ji else "")
+    rows = [head, "|---|---|---|---|" + ("---|" if has_ji else "")]
+    for p in sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT]):
+        line = (
+            f"| {p['params'][HEIGHT] / scale:.4g} | {fmt(*mean_se(p, 'flow_rate'), digits=4)} | "
+            f"{fmt(*mean_se(p, 'normalized'))} | {p['clogged']}/{p['runs']} |"
+        )
+        if has_ji:
+            c = companion(p)
+            line += f" {fmt(*mean_se(c, 'normalized')) if c else '—'} |"
+        rows.append(line)
+    ref = s.summary["references"][0]
+    return "\n".join(rows) + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per time unit."
+
+
+def md_dt_table(s: Study) -> str:
+    pts = sorted(s.summary["points"], key=lambda p: p["params"]["model.dt"])
+    rows = ["| `dt` | `J_o` (per time unit) | against the smallest `dt` (SE) |", "|---|---|---|"]
+    for p in pts:
+        z = z_diff(mean_se(p, "flow_rate"), mean_se(pts[0], "flow_rate"))
+        rows.append(f"| {p['params']['model.dt']:g} | {fmt(*mean_se(p, 'flow_rate'), digits=5)} | {z:+.1f} |")
+    return "\n".join(rows)
+
+
+def span(where: tuple[float, float]) -> str:
+    return f"{where[0]:g}" if where[0] == where[1] else f"{where[0]:g}–{where[1]:g}"
+
+
+def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float]) -> list[tuple[str, str, str]]:
+    s = study(name)
+    if s is None:
+        return [(f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}", "not run yet", "—")]
+    c = md_curve(s)
+    lo, hi = MD_WINDOW[0] * scale, MD_WINDOW[1] * scale
+    pk = c.peak(lo, hi)
+    if pk is None:
+        return [(f"MD, {what}: a local peak", "no usable point", "not testable")]
+    r, h = mean_se(pk, "normalized"), pk["params"][HEIGHT] / scale
+    local = has_local_peak(c, lo, hi)
+    below = (r[0] - 1) / r[1] < -Z_ONE
+    place = where[0] - 0.5 <= h <= where[1] + 0.5
+    return [
+        (
+            f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}",
+            f"max {fmt(*r)} at {h:.3g}; " + ("falls after it" if local else "no significant fall after it"),
+            "reproduced" if local and below and place else ("shape reproduced, place not" if local and below else "not reproduced"),
+        )
+    ]
+
+
+def md_claims() -> list[tuple[str, str, str, str]]:
+    out = []
+    d = study(MD_DT)
+    if d is not None:
+        pts = sorted(d.summary["points"], key=lambda p: p["params"]["model.dt"])
+        z = z_diff(mean_se(pts[-1], "flow_rate"), mean_se(pts[0], "flow_rate"))
+        out.append(
+            (
+                f"(our check) MD `J_o` does not depend on `dt` up to {pts[-1]['params']['model.dt']:g}",
+                f"`dt` = {pts[-1]['params']['model.dt']:g} against {pts[0]['params']['model.dt']:g}: {z:+.1f} SE",
+                "holds" if abs(z) < Z_ONE else "does not hold",
+                f"{MD_DT}/",
+            )
+        )
+    for claim in md_peak_claims(MD_ROUND, "mono, round obstacle", 1.0, (12, 12)):
+        out.append((*claim, MD_ROUND))
+    for claim in md_peak_claims(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12)):
+        out.append((*claim, MD_FLAT))
+    for claim in md_peak_claims(MD_BI, "bidisperse, round obstacle (H/d_l)", D_LARGE, (11.4, 11.4)):
+        out.append((*claim, MD_BI))
+    r, f = study(MD_ROUND), study(MD_FLAT)
+    if r and f:
+        # "blocks less": J_a/J_o higher at the heights both ran, compared point by point
+        both = {p["params"][HEIGHT]: p for p in r.summary["points"]}
+        zs = [z_diff(mean_se(both[p["params"][HEIGHT]], "normalized"), mean_se(p, "normalized"))
+              for p in f.summary["points"] if p["params"][HEIGHT] in both]
+        higher = sum(z > Z_ONE for z in zs)
+        lower = sum(z < -Z_ONE for z in zs)
+        out.append(
+            (
+                "MD: the round obstacle blocks less than the flat one",
+                f"round above flat by > 2 SE at {higher} of {len(zs)} heights, below at {lower}",
+                "reproduced" if higher > lower and higher > 0 else "not reproduced",
+                f"{MD_ROUND}/, {MD_FLAT}/",
+            )
+        )
+    if r:
+        jo = mean_se(r.summary["references"][0], "flow_rate")
+        out.append(
+            (
+                "MD: `J_o` ≈ 0.0319 per time unit (monodisperse)",
+                f"{fmt(*jo, digits=4)}: {jo[0] / 0.0319:.1f} times the paper's, at SPEC's `g = 1e-4` and time unit",
+                "reproduced" if abs(jo[0] - 0.0319) < max(Z_ONE * jo[1], 0.05 * 0.0319) else "not reproduced",
+                f"{MD_ROUND}/",
+            )
+        )
+    b = study(MD_BI)
+    if r and b:
+        ratio = mean_se(b.summary["references"][0], "flow_rate")
+        mono = mean_se(r.summary["references"][0], "flow_rate")
+        q = ratio[0] / mono[0] if mono[0] > 0 else math.nan
+        dq = q * math.hypot(ratio[1] / ratio[0], mono[1] / mono[0]) if q > 0 else math.nan
+        out.append(
+            (
+                "MD: the mixture's `J_o` is 27% above the monodisperse one",
+                f"ratio {q:.3f} ± {dq:.3f} ({(q - 1.27) / dq:+.1f} SE from 1.27)",
+                "reproduced" if abs(q - 1.27) < Z_ONE * dq else "not reproduced",
+                f"{MD_ROUND}/, {MD_BI}/",
+            )
+        )
+    if r:
+        c = md_curve(r)
+        at10 = next((p for p in c.usable() if p["params"][HEIGHT] == 10.0), None)
+        if at10:
+            v = mean_se(at10, "normalized")
+            out.append(
+                (
+                    "MD: `J_a/J_o` ≳ 0.6 at H/d ≈ 10",
+                    fmt(*v),
+                    "reproduced" if v[0] + Z_ONE * v[1] >= 0.6 else "not reproduced",
+                    f"{MD_ROUND}/",
+                )
+            )
+        cross = crossing(c.points)
+        pk = c.peak(*MD_WINDOW) if has_local_peak(c, *MD_WINDOW) else None
+        if cross and pk:
+            h, dh = cross
+            ok = h < pk["params"][HEIGHT] and (pk["params"][HEIGHT] - h) > Z_ONE * dh
+            out.append(
+                (
+                    "MD: `J_i/J_o` passes 1 before the `J_a` peak",
+                    f"`J_i/J_o` = 1 at {h:.2f} ± {dh:.2f}; peak at {pk['params'][HEIGHT]:g}",
+                    "reproduced" if ok else "not reproduced",
+                    f"{MD_ROUND}/",
+                )
+            )
+        if pk:
+            # the obstacle's height read to its lower edge: every H moves down by D/2
+            edge = pk["params"][HEIGHT] - 9.296 / 2
+            out.append(
+                (
+                    "(hypothesis) the paper's H is measured to the obstacle's lower edge",
+                    f"our peak's centre height {pk['params'][HEIGHT]:g} is {edge:.2f} to the edge; the paper's peak is at 12",
+                    "rejected" if abs(edge - 12) > 1 else "consistent",
+                    f"{MD_ROUND}/",
+                )
+            )
+    return out
+
+
+def block_md_hypotheses() -> str:
+    """Each hypothesis run against the paper's MD curve: its peak (the paper:
+    a local peak below 1 at H/d 11 to 12; 11.4 for the mixture) and
+    `J_a/J_o` at H/d = 10 (the paper: about 0.6 or more)."""
+    rows = [
+        "| hypothesis | `J_o` | `J_a/J_o` at H/d = 10 | peak `J_a/J_o` (H/d) | onto the paper's curve? | folder |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, what in MD_HYPOTHESES:
+        s = study(name)
+        if s is None:
+            rows.append(f"| {what} | not run yet | — | — | — | `{name}/` |")
+            continue
+        scale = D_LARGE if "bidisperse" in name else 1.0
+        c = md_curve(s)
+        lo, hi = MD_WINDOW[0] * scale, MD_WINDOW[1] * scale
+        pk = c.peak(lo, hi) if has_local_peak(c, lo, hi) else None
+        at10 = next((p for p in c.usable() if abs(p["params"][HEIGHT] / scale - 10.0) < 1e-9), None)
+        v10 = mean_se(at10, "normalized") if at10 else (math.nan, math.nan)
+        where = (11.4, 11.4) if scale != 1.0 else (11.0, 12.0)
+        on = (
+            pk is not None
+            and where[0] - 0.5 <= pk["params"][HEIGHT] / scale <= where[1] + 0.5
+            and v10[0] + Z_ONE * v10[1] >= 0.6
+        )
+        peak = f"{fmt(*mean_se(pk, 'normalized'))} ({pk['params'][HEIGHT] / scale:.3g})" if pk else "no local peak"
+        rows.append(
+            f"| {what} | {fmt(*mean_se(s.summary['references'][0], 'flow_rate'), digits=4)} | {fmt(*v10)} | {peak} | "
+            f"{'yes' if on else 'no'} | `{name}/` |"
+        )
+    return "\n".join(rows)
+
+
+def claims() -> list[str]:
+    rows = []
+    for claim, number, verdict, where in md_claims():
+        folders = ", ".join(f"`{f.strip().rstrip('/')}/`" for f in where.split(","))
+        rows.append(f"| {claim} | {number} | {verdict} | {folders} |")
+    return rows
+
+
+BLOCKS = {
+    "md-dt": lambda: block_of(MD_DT, md_dt_table),
+    "md-round": lambda: block_of(MD_ROUND, md_table),
+    "md-flat": lambda: block_of(MD_FLAT, md_table),
+    "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
+    "md-hypotheses": block_md_hypotheses,
+}

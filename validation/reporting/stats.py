@@ -1,0 +1,63 @@
+"""The arithmetic every verdict shares: numbers with errors, and when a
+difference is called real."""
+
+from __future__ import annotations
+
+import math
+
+# A difference is called real at this many standard errors, when one
+# comparison is made ...
+Z_ONE = 2.0
+# ... and at this many when it is the largest of many (a drop anywhere along
+# a curve of 20 heights: about 190 pairs).
+Z_MANY = 3.0
+
+
+def fmt(mean: float, se: float, digits: int = 3) -> str:
+    if mean is None or math.isnan(mean):
+        return "—"
+    if se is None or math.isnan(se):
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ± {se:.{digits}f}"
+
+
+def z_diff(a: tuple[float, float], b: tuple[float, float]) -> float:
+    """(a − b) in standard errors, a and b independent (mean, se) pairs."""
+    se = math.hypot(a[1], b[1])
+    return (a[0] - b[0]) / se if se > 0 else math.copysign(math.inf, a[0] - b[0])
+
+
+def mean_se(point: dict, key: str) -> tuple[float, float]:
+    """(mean, standard error); NaN where the summary has null (no replica
+    flowed, or one alone)."""
+    v = point.get(key) or {}
+    nan = float("nan")
+    mean, se = v.get("mean"), v.get("stderr")
+    return (nan if mean is None else mean), (nan if se is None else se)
+
+
+def dispersion(point: dict) -> float:
+    """Variance of the flowing replicas' egress counts over their mean.
+
+    About 1 or less for a steady flow (egress is at most Poisson-like); far
+    above it, the replicas flow at different rates: a bimodal point, whose
+    standard error does not describe a Gaussian spread.
+    """
+    counts = [r["egress"] for r in point["replicas"] if not r["clogged"]]
+    if len(counts) < 2:
+        return math.nan
+    m = sum(counts) / len(counts)
+    var = sum((c - m) ** 2 for c in counts) / (len(counts) - 1)
+    return var / m if m > 0 else math.nan
+
+
+def z_prop(k1: int, n1: int, k2: int, n2: int) -> float:
+    """Two-proportion z statistic for k1/n1 > k2/n2 (pooled)."""
+    p = (k1 + k2) / (n1 + n2)
+    se = math.sqrt(p * (1 - p) * (1 / n1 + 1 / n2))
+    return (k1 / n1 - k2 / n2) / se if se > 0 else 0.0
+
+
+def fraction(k: int, n: int) -> tuple[float, float]:
+    f = k / n if n else math.nan
+    return f, math.sqrt(f * (1 - f) / n) if n else math.nan
