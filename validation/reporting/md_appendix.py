@@ -11,6 +11,9 @@ from .folders import Study, block_of, study
 from .stats import Z_ONE, fmt, mean_se, z_diff
 
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
+# the gravity that gives the paper's J_o (g = 8e-7), and its dt check
+MD_WEAK, MD_WEAK_DT = "md-weak-gravity", "md-weak-gravity-dt"
+PAPER_JO = 0.0319  # the paper's monodisperse J_o, per time unit
 MD_HYPOTHESES = [
     ("md-hyp-damping-reduced-mass", "damping on the reduced mass (LAMMPS `gran/hooke`)"),
     ("md-hyp-bidisperse-equal-mass", "equal masses in the mixture"),
@@ -76,20 +79,33 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
     ]
 
 
+def dt_claim(name: str, gravity: str) -> tuple[str, str, str, str] | None:
+    """J_o at the largest dt against the smallest, at one gravity."""
+    d = study(name)
+    if d is None:
+        return None
+    pts = sorted(d.summary["points"], key=lambda p: p["params"]["model.dt"])
+    z = z_diff(mean_se(pts[-1], "flow_rate"), mean_se(pts[0], "flow_rate"))
+    return (
+        f"(our check) MD `J_o` at g = {gravity} does not depend on `dt` up to {pts[-1]['params']['model.dt']:g}",
+        f"`dt` = {pts[-1]['params']['model.dt']:g} against {pts[0]['params']['model.dt']:g}: {z:+.1f} SE",
+        "holds" if abs(z) < Z_ONE else "does not hold",
+        f"{name}/",
+    )
+
+
+def jo_claim(s: Study, where: str, name: str) -> tuple[str, str, str, str]:
+    jo = mean_se(s.summary["references"][0], "flow_rate")
+    return (
+        f"MD: `J_o` ≈ {PAPER_JO} per time unit (monodisperse), {where}",
+        f"{fmt(*jo, digits=4)}: {jo[0] / PAPER_JO:.2f} times the paper's ({(jo[0] - PAPER_JO) / jo[1]:+.1f} SE)",
+        "reproduced" if abs(jo[0] - PAPER_JO) < max(Z_ONE * jo[1], 0.05 * PAPER_JO) else "not reproduced",
+        f"{name}/",
+    )
+
+
 def md_claims() -> list[tuple[str, str, str, str]]:
-    out = []
-    d = study(MD_DT)
-    if d is not None:
-        pts = sorted(d.summary["points"], key=lambda p: p["params"]["model.dt"])
-        z = z_diff(mean_se(pts[-1], "flow_rate"), mean_se(pts[0], "flow_rate"))
-        out.append(
-            (
-                f"(our check) MD `J_o` does not depend on `dt` up to {pts[-1]['params']['model.dt']:g}",
-                f"`dt` = {pts[-1]['params']['model.dt']:g} against {pts[0]['params']['model.dt']:g}: {z:+.1f} SE",
-                "holds" if abs(z) < Z_ONE else "does not hold",
-                f"{MD_DT}/",
-            )
-        )
+    out = [c for c in (dt_claim(MD_DT, "1e-4"), dt_claim(MD_WEAK_DT, "8e-7")) if c]
     for claim in md_peak_claims(MD_ROUND, "mono, round obstacle", 1.0, (12, 12)):
         out.append((*claim, MD_ROUND))
     for claim in md_peak_claims(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12)):
@@ -113,15 +129,12 @@ def md_claims() -> list[tuple[str, str, str, str]]:
             )
         )
     if r:
-        jo = mean_se(r.summary["references"][0], "flow_rate")
-        out.append(
-            (
-                "MD: `J_o` ≈ 0.0319 per time unit (monodisperse)",
-                f"{fmt(*jo, digits=4)}: {jo[0] / 0.0319:.1f} times the paper's, at SPEC's `g = 1e-4` and time unit",
-                "reproduced" if abs(jo[0] - 0.0319) < max(Z_ONE * jo[1], 0.05 * 0.0319) else "not reproduced",
-                f"{MD_ROUND}/",
-            )
-        )
+        out.append(jo_claim(r, "at SPEC's g = 1e-4", MD_ROUND))
+    w = study(MD_WEAK)
+    if w:
+        out.append(jo_claim(w, "at g = 8e-7", MD_WEAK))
+    for claim in md_peak_claims(MD_WEAK, "mono, round obstacle, at g = 8e-7", 1.0, (12, 12)):
+        out.append((*claim, MD_WEAK))
     b = study(MD_BI)
     if r and b:
         ratio = mean_se(b.summary["references"][0], "flow_rate")
@@ -219,6 +232,8 @@ def claims() -> list[str]:
 
 BLOCKS = {
     "md-dt": lambda: block_of(MD_DT, md_dt_table),
+    "md-weak": lambda: block_of(MD_WEAK, md_table),
+    "md-weak-dt": lambda: block_of(MD_WEAK_DT, md_dt_table),
     "md-round": lambda: block_of(MD_ROUND, md_table),
     "md-flat": lambda: block_of(MD_FLAT, md_table),
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
