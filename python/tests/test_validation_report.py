@@ -51,6 +51,7 @@ def write_study(folder, points):
     folder.mkdir(parents=True)
     refs = [{"flow_rate": {"mean": 0.05, "stderr": 0.0001}, "replicas": []} for _ in range(2)]
     (folder / "summary.json").write_text(json.dumps({"points": points, "references": refs}))
+    (folder / "scenario.toml").write_text("[run]\nclog_time = 10000\n")
     (folder / "run.json").write_text(
         json.dumps({"provenance": {"commit": "abcdef0123", "finished": "2026-12-16T00:00:00Z", "threads": 2}})
     )
@@ -75,6 +76,8 @@ def test_verdicts_follow_the_numbers(tmp_path, validation_at):
     table = fig3.block_fig3()
     assert "| 12 | 0.900 ± 0.002 | — (4/8 clogged) |" in table, table
     assert "- α = 0.439, H/d = 12: 4/8 clogged; `J_a/J_o` 0.800 without them, 0.800 with them (not used: most clogged)" in table
+    # J_o = 0.05: 20 cycles per disc out, and 10,000 cycles are 500 of them
+    assert "| 0.128 | 0.05000 | 20 | 500 |" in table, table
 
     # the same curve within its errors of flat: no peak
     flat = [point(0.128, h, 1.0 + 0.001 * (k % 2), 0.002) for k, h in enumerate(heights)]

@@ -3,8 +3,10 @@ strengths, with clogged and over-dispersed points shown apart."""
 
 from __future__ import annotations
 
+import re
+
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
-from .folders import Study, claim_rows, pending, study
+from .folders import Study, claim_rows, folder, pending, study
 from .stats import Z_MANY, Z_ONE, dispersion, fmt, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
@@ -144,6 +146,24 @@ def clog_effect(curves: list[Curve]) -> str:
     return "Where replicas clogged, and what leaving them out does to the mean:\n\n" + "\n".join(lines)
 
 
+def clog_window(s: Study, curves: list[Curve]) -> str:
+    """The clog rule's stretch of cycles in each α's own time: the discs
+    that leave the hopper without an obstacle in that many cycles."""
+    scenario = folder(s.name) / "scenario.toml"
+    m = re.search(r"^clog_time = (\S+)$", scenario.read_text(), re.M) if scenario.is_file() else None
+    if m is None:
+        return f"`{s.name}/scenario.toml` names no clog time."
+    window = float(m.group(1))
+    rows = [
+        f"| α | `J_o` (discs per cycle) | cycles per disc out | {window:,.0f} cycles, in discs out |",
+        "|---|---|---|---|",
+    ]
+    for c in curves:
+        jo = c.reference["flow_rate"]["mean"]
+        rows.append(f"| {c.alpha} | {jo:.5f} | {1 / jo:.0f} | {window * jo:.0f} |" if jo else f"| {c.alpha} | 0 | — | — |")
+    return "The clog rule in each driving strength's own time (without an obstacle):\n\n" + "\n".join(rows)
+
+
 def block_fig3() -> str:
     s = study(FIG3)
     if s is None:
@@ -158,6 +178,7 @@ def block_fig3() -> str:
             f"over-dispersed (variance over mean > {DISPERSED:g}), listed below.",
             fig3_peaks(curves),
             clog_effect(curves),
+            clog_window(s, curves),
             bimodal_list(curves),
         ]
     )
