@@ -8,10 +8,11 @@ use std::sync::Arc;
 use discflow::boundaries::Lid;
 use discflow::core::engine::Engine;
 use discflow::core::{
-    Boundary, DVec2, Event, Model, ParticleState, Particles, Recycler, Scene, World, registry, rng,
+    Boundary, ContactLaw, DVec2, Dynamics, Event, Events, Model, ParticleState, Particles,
+    Recycler, Scene, World, registry, rng,
 };
 use discflow::models::molecular_dynamics::{
-    PARALLEL_FROM, brute_force_accelerations, list_accelerations,
+    MdDynamics, PARALLEL_FROM, brute_force_accelerations, list_accelerations,
 };
 use discflow::models::{LinearSpringDashpot, MolecularDynamics};
 use discflow::scenarios::{self, replica};
@@ -163,6 +164,54 @@ fn md_hopper_long_run_conserves_n_and_its_forces_match_a_brute_force_loop() {
     assert!(
         touching > 1000,
         "only {touching} discs in contact: the test proves little"
+    );
+}
+
+#[test]
+fn the_verlet_list_updated_in_place_holds_every_touching_pair_at_every_step() {
+    // The paper's MD hopper at dt = 0.01: discs recirculate through
+    // ShiftUp, and the list moves the references of the few that went half
+    // a skin (or came back in) instead of being built again. Its forces must
+    // be a brute-force loop's, sampled along the run, and the in-place
+    // updates must outnumber the builds.
+    let text = include_str!("../scenarios/paper/figA-md-mono-round.toml");
+    let faster = scenarios::Override::parse("model.dt=0.01").unwrap();
+    let loaded = scenarios::load_text("md.toml", text, &[faster]).unwrap();
+    let md: MolecularDynamics = registry::rebuild(&*loaded.scenario.model).unwrap();
+    let mut world = replica::initial_world(&loaded, 8).unwrap();
+    let mut dynamics =
+        MdDynamics::<dyn ContactLaw>::new(md.contact.clone(), &md, loaded.recycler.clone());
+    let mut rng = rng::stream(8, 1);
+    let mut events = Events::default();
+    dynamics.setup(&mut world, &mut rng).unwrap();
+    let (mut checked, mut touching) = (0, 0);
+    for step in 1..=100_000 {
+        events.clear();
+        dynamics.step(&mut world, &mut rng, &mut events).unwrap();
+        if step > 50_000 && step % 250 == 0 {
+            let own = dynamics.accelerations_from_its_list(&world);
+            let brute = brute_force_accelerations(&world, md.contact.as_ref(), md.gravity);
+            for (i, (a, b)) in own.iter().zip(&brute).enumerate() {
+                assert!(
+                    (*a - *b).length() < 1e-12,
+                    "step {step}, particle {i}: {a} vs {b}"
+                );
+                touching += ((*b - DVec2::new(0.0, -md.gravity)).length() > 1e-9) as usize;
+            }
+            checked += 1;
+        }
+    }
+    let list = dynamics.neighbors();
+    assert_eq!(checked, 200);
+    assert!(
+        touching > 200 * 1000,
+        "{touching} touching discs in all: the test proves little"
+    );
+    assert!(
+        list.updates() > 10 * list.builds(),
+        "{} updates, {} builds: the list was built, not updated",
+        list.updates(),
+        list.builds()
     );
 }
 

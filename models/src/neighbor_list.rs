@@ -1,5 +1,6 @@
 //! A Verlet neighbour list with a skin, built from the cell grid.
 
+use discflow_core::grid::CellGrid;
 use discflow_core::{DVec2, ParticleState, World};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -8,6 +9,13 @@ use serde::{Deserialize, Serialize};
 /// build, stored per `i` (compressed rows). Valid while no particle has
 /// moved more than half the skin since the build: then no pair outside the
 /// list can touch.
+///
+/// The references need not date from the same build: the list is valid
+/// while every pair it lacks was farther apart than their radii and the
+/// skin at their references, and every boundary piece a particle's wall
+/// row lacks was out of its reach within half a skin of its reference. A
+/// build makes that so for all; [`NeighborList::update`] moves a few
+/// particles' references and adds the pairs that keep it so.
 ///
 /// Every entry is below the number of rows ([`NeighborList::rows`]): the
 /// force loop relies on it to skip bounds checks. [`NeighborList::build`]
@@ -20,13 +28,25 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct NeighborList {
     skin: f64,
+    /// Row `i` is `list[start[i]..end[i]]`, with room up to `start[i + 1]`
+    /// for pairs [`NeighborList::update`] adds.
     start: Vec<u32>,
+    #[serde(default)]
+    end: Vec<u32>,
     list: Vec<u32>,
     reference: Vec<DVec2>,
     builds: u64,
+    #[serde(default)]
+    updates: u64,
     /// Derived from `reference` ([`NeighborList::index_walls`]), not saved.
     #[serde(skip)]
     walls: WallRows,
+    /// The active particles at their references, for
+    /// [`NeighborList::update`]'s search (the world's grid is not the
+    /// list's to trust: a reinjection or a user's perturbation moves
+    /// particles in it). Derived from `reference`, not saved.
+    #[serde(skip)]
+    at_reference: Option<CellGrid>,
 }
 
 /// Particles (or rows) per task when one replica's step is split over
@@ -37,34 +57,45 @@ pub(crate) fn per_task(n: usize) -> usize {
     (n / 64).clamp(64, 4096)
 }
 
-/// Appends the rows of `rows` to `start` (each row's start, relative to
-/// `list`) and `list`.
+/// Room left in each row of a build for the pairs that
+/// [`NeighborList::update`] adds before the next.
+const ROOM: usize = 2;
+
+/// Appends the rows of `rows` to `start` and `end` (each row's start and
+/// end, relative to `list`) and `list`, each row followed by [`ROOM`]
+/// free entries.
 fn find_rows(
     world: &World,
     skin: f64,
     rows: std::ops::Range<usize>,
-    start: &mut Vec<u32>,
+    (start, end): (&mut Vec<u32>, &mut Vec<u32>),
     list: &mut Vec<u32>,
 ) {
     let (p, grid) = (world.particles(), world.grid());
     // room for the particles of a 3 x 3 block
-    let block = 9 * grid.cell_capacity();
-    let mut end = list.len();
+    let block = 9 * grid.cell_capacity() + ROOM;
+    let mut next = list.len();
     for i in rows {
-        start.push(end as u32);
-        if p.state[i] != ParticleState::Active {
-            continue;
+        start.push(next as u32);
+        if p.state[i] == ParticleState::Active {
+            if list.len() < next + block {
+                // doubling: a handful of fills a build, not one a row
+                list.resize((next + block).max(2 * list.len()), 0);
+            }
+            let (xi, ri, begin) = (p.position[i], p.radius[i], next);
+            next += grid.ids_within(xi, ri, skin, i, &mut list[next..next + block]);
+            // ascending j: the order a row's forces are summed in
+            list[begin..next].sort_unstable();
         }
-        if list.len() < end + block {
-            // doubling: a handful of fills a build, not one a row
-            list.resize((end + block).max(2 * list.len()), 0);
+        end.push(next as u32);
+        if list.len() < next + ROOM {
+            list.resize((next + ROOM).max(2 * list.len()), 0);
         }
-        let (xi, ri, begin) = (p.position[i], p.radius[i], end);
-        end += grid.ids_within(xi, ri, skin, i, &mut list[end..end + block]);
-        // ascending j: the order a row's forces are summed in
-        list[begin..end].sort_unstable();
+        // the scan leaves candidates it did not keep there
+        list[next..next + ROOM].fill(0);
+        next += ROOM;
     }
-    list.truncate(end);
+    list.truncate(next);
 }
 
 /// Particles near a boundary, ascending, and the pieces each can touch:
@@ -103,34 +134,165 @@ impl NeighborList {
         world.rebuild_grid();
         let n = world.len();
         self.start.clear();
+        self.end.clear();
         self.list.clear();
         self.start.reserve(n + 1);
+        self.end.reserve(n);
         if parallel {
             let (skin, world) = (self.skin, &*world);
             let per = per_task(n);
-            let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(per))
+            let chunks: Vec<(Vec<u32>, Vec<u32>, Vec<u32>)> = (0..n.div_ceil(per))
                 .into_par_iter()
                 .map(|c| {
                     let rows = c * per..((c + 1) * per).min(n);
-                    let (mut start, mut list) = (Vec::new(), Vec::new());
-                    find_rows(world, skin, rows, &mut start, &mut list);
-                    (start, list)
+                    let (mut start, mut end, mut list) = (Vec::new(), Vec::new(), Vec::new());
+                    find_rows(world, skin, rows, (&mut start, &mut end), &mut list);
+                    (start, end, list)
                 })
                 .collect();
-            for (start, list) in chunks {
+            for (start, end, list) in chunks {
                 let base = self.list.len() as u32;
                 self.start.extend(start.iter().map(|s| s + base));
+                self.end.extend(end.iter().map(|s| s + base));
                 self.list.extend_from_slice(&list);
             }
         } else {
-            find_rows(world, self.skin, 0..n, &mut self.start, &mut self.list);
+            let rows = (&mut self.start, &mut self.end);
+            find_rows(world, self.skin, 0..n, rows, &mut self.list);
         }
         self.start.push(self.list.len() as u32);
         self.reference.clear();
         self.reference
             .extend_from_slice(&world.particles().position);
+        self.grid_references(world);
         self.builds += 1;
         self.index_walls(world);
+    }
+
+    /// Moves the reference of each particle of `moved` (active) to where
+    /// it is now, and its slots in the list's grid of references and in the
+    /// world's grid with it, without a build; adds the pairs that keep the list valid: with each other
+    /// active particle whose reference lies within the sum of their radii
+    /// and the skin. Every boundary piece it could touch within half a skin
+    /// must already be in its wall row. The list then
+    /// still holds every pair and piece that can touch before some particle
+    /// moves half a skin from its reference, and no force changes by a bit
+    /// (the pairs that do not touch add nothing, and the ones that do are
+    /// summed in row order). A disc in flight above a pile, or shot up out
+    /// of it, would otherwise force a build every few dozen steps.
+    ///
+    /// Returns false when a row has no room left for a pair, or a piece is
+    /// missing: the list must then be built (which resets every reference).
+    pub fn update(&mut self, world: &mut World, moved: &[u32]) -> bool {
+        let Some(mut grid) = self.at_reference.take() else {
+            return false;
+        };
+        let done = self.update_with(world, moved, &mut grid);
+        self.at_reference = Some(grid);
+        done
+    }
+
+    fn update_with(&mut self, world: &mut World, moved: &[u32], grid: &mut CellGrid) -> bool {
+        if self.reference.len() != world.len() {
+            return false;
+        }
+        let mut pieces = Vec::new();
+        for &i in moved {
+            let i = i as usize;
+            let (x, r) = (world.position(i), world.particles().radius[i]);
+            pieces.clear();
+            world
+                .scene()
+                .pieces_within(x, r, 0.5 * self.skin, &mut pieces);
+            let walls = pieces.iter().all(|k| self.wall_pieces(i).contains(k));
+            if !walls || !self.add_pairs_of(grid, i, x, r) {
+                return false;
+            }
+            self.reference[i] = x;
+            grid.relocate(i, x);
+            // other users of the world's grid (a reinjection's room check)
+            // then find every particle within half a skin, as after a build
+            world.move_to(i, x);
+        }
+        self.updates += moved.len() as u64;
+        true
+    }
+
+    /// Adds to the list every pair of particle `i`, at `x` with radius `r`,
+    /// with a particle whose reference is within the sum of their radii and
+    /// the skin; false when a row has no room. `grid` holds the active
+    /// particles at their references, in cells at least that reach wide,
+    /// so the 3 × 3 block around `x` holds them all.
+    fn add_pairs_of(&mut self, grid: &CellGrid, i: usize, x: DVec2, r: f64) -> bool {
+        let mut room = true;
+        grid.for_each_near(x, |s| {
+            let reach = r + s.radius + self.skin;
+            let j = s.id as usize;
+            if room && j != i && grid.image(x - s.pos).length_squared() < reach * reach {
+                room = self.insert(i.min(j), i.max(j) as u32);
+            }
+        });
+        room
+    }
+
+    /// Puts `j` into row `i` at its place, ascending, unless it is there;
+    /// false when the row is full.
+    fn insert(&mut self, i: usize, j: u32) -> bool {
+        let (begin, end) = (self.start[i] as usize, self.end[i] as usize);
+        let Err(at) = self.list[begin..end].binary_search(&j) else {
+            return true;
+        };
+        if end == self.start[i + 1] as usize {
+            return false;
+        }
+        self.list.copy_within(begin + at..end, begin + at + 1);
+        self.list[begin + at] = j;
+        self.end[i] += 1;
+        true
+    }
+
+    /// The pieces of particle `i`'s wall row, if it has one.
+    fn wall_pieces(&self, i: usize) -> &[u32] {
+        let w = &self.walls;
+        match w.near.binary_search(&(i as u32)) {
+            Ok(k) => self.wall_row(k).1,
+            Err(_) => &[],
+        }
+    }
+
+    /// How many times a particle's reference moved without a build
+    /// ([`NeighborList::update`]).
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Makes a list read back from a checkpoint ready: one saved before rows
+    /// had room ends each row at the next one's start, and the wall rows and
+    /// the grid of references (not saved) are found from the references.
+    pub fn restored(&mut self, world: &World) {
+        if self.end.is_empty() {
+            self.end = self.start.iter().skip(1).copied().collect();
+        }
+        self.grid_references(world);
+        self.index_walls(world);
+    }
+
+    /// Puts the active particles into the grid of references, at them.
+    fn grid_references(&mut self, world: &World) {
+        let p = world.particles();
+        let layout = *world.grid().layout();
+        let grid = match &mut self.at_reference {
+            Some(g) if *g.layout() == layout => {
+                g.clear();
+                g
+            }
+            _ => self.at_reference.insert(CellGrid::new(layout, p.len())),
+        };
+        for (i, x) in self.reference.iter().enumerate() {
+            if p.state[i] == ParticleState::Active {
+                grid.insert(i, *x, p.radius[i]);
+            }
+        }
     }
 
     /// Finds the particles near a boundary from the reference positions
@@ -196,37 +358,49 @@ impl NeighborList {
         &self.reference
     }
 
-    /// The neighbours `j > i` of particle `i`.
+    /// The neighbours `j > i` of particle `i`, ascending.
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.list[self.start[i] as usize..self.start[i + 1] as usize]
+        &self.list[self.start[i] as usize..self.end[i] as usize]
     }
 
     /// Heap memory of the list.
     pub fn heap_bytes(&self) -> usize {
         self.start.capacity() * 4
+            + self.end.capacity() * 4
             + self.list.capacity() * 4
             + self.reference.capacity() * 16
             + (self.walls.near.capacity()
                 + self.walls.start.capacity()
                 + self.walls.pieces.capacity())
                 * 4
+            + self.at_reference.as_ref().map_or(0, CellGrid::heap_bytes)
     }
 
-    /// Whether the list fits `n` particles (a restored list).
+    /// Whether the list fits `n` particles (a restored list, before
+    /// [`NeighborList::restored`]).
     pub fn fits(&self, n: usize) -> bool {
+        let ends = if self.end.is_empty() {
+            self.start.get(1..).unwrap_or_default()
+        } else {
+            &self.end
+        };
         self.start.len() == n + 1
             && self.reference.len() == n
-            && self.start.windows(2).all(|w| w[0] <= w[1])
+            && ends.len() == n
+            && (0..n).all(|i| self.start[i] <= ends[i] && ends[i] <= self.start[i + 1])
             && self
                 .start
                 .last()
                 .is_some_and(|&e| e as usize == self.list.len())
-            && self.list.iter().all(|&j| (j as usize) < n)
+            && (0..n).all(|i| {
+                let row = &self.list[self.start[i] as usize..ends[i] as usize];
+                row.iter().all(|&j| (j as usize) < n)
+            })
     }
 
     /// Number of pairs in the list.
     pub fn pairs(&self) -> usize {
-        self.list.len()
+        (0..self.rows()).map(|i| self.of(i).len()).sum()
     }
 }

@@ -21,17 +21,17 @@ pub(super) struct DriftContext<'a> {
 }
 
 /// What the drift found: the fastest particle (squared speed, index; a
-/// NaN speed wins) and whether one moved more than half the skin.
+/// NaN speed wins) and who moved more than half the skin.
 #[derive(Clone, Copy)]
 pub(super) struct Drift {
     pub fastest: (f64, usize),
-    pub stale: bool,
+    pub stale: Stale,
 }
 
 impl Drift {
     const NONE: Drift = Drift {
         fastest: (0.0, 0),
-        stale: false,
+        stale: Stale::NONE,
     };
 
     /// Notes particle `i` at squared speed `s2`, met after those before.
@@ -46,8 +46,57 @@ impl Drift {
     /// same as one run over both.
     fn then(mut self, later: Drift) -> Drift {
         self.meet(later.fastest.0, later.fastest.1);
-        self.stale |= later.stale;
+        self.stale = self.stale.then(later.stale);
         self
+    }
+}
+
+/// The particles that moved more than half the skin from their reference
+/// positions: how many, and the first few, ascending.
+#[derive(Clone, Copy)]
+pub(super) struct Stale {
+    count: usize,
+    first: [u32; Stale::KEPT],
+}
+
+impl Stale {
+    /// More than this many and the list is built again whatever they are.
+    const KEPT: usize = 16;
+    const NONE: Stale = Stale {
+        count: 0,
+        first: [0; Stale::KEPT],
+    };
+    /// Every particle: the list was built for other particles (none yet).
+    const ALL: Stale = Stale {
+        count: usize::MAX,
+        first: [0; Stale::KEPT],
+    };
+
+    #[inline(always)]
+    fn note(&mut self, i: usize) {
+        if self.count < Self::KEPT {
+            self.first[self.count] = i as u32;
+        }
+        self.count = self.count.saturating_add(1);
+    }
+
+    fn then(mut self, later: Stale) -> Stale {
+        for &i in &later.first[..later.count.min(Self::KEPT)] {
+            if self.count < Self::KEPT {
+                self.first[self.count] = i;
+            }
+            self.count = self.count.saturating_add(1);
+        }
+        self.count = self
+            .count
+            .saturating_add(later.count.saturating_sub(Self::KEPT));
+        self
+    }
+
+    /// Each of them, ascending, when they are few (none when no particle
+    /// moved that far).
+    pub fn few(&self) -> Option<&[u32]> {
+        (self.count <= Self::KEPT).then(|| &self.first[..self.count])
     }
 }
 
@@ -67,7 +116,7 @@ fn drift_run(
     let complete = c.reference.len() == c.state.len();
     let reference = if complete { &c.reference[run] } else { accel };
     let mut out = Drift {
-        stale: !complete,
+        stale: if complete { Stale::NONE } else { Stale::ALL },
         ..Drift::NONE
     };
     let others = accel.iter().zip(state).zip(reference);
@@ -81,8 +130,8 @@ fn drift_run(
         if c.recycler.has_left(*x) {
             leaving.push(i as u32);
         }
-        if !out.stale && image(*x - *x0).length_squared() > c.half_skin2 {
-            out.stale = true;
+        if image(*x - *x0).length_squared() > c.half_skin2 {
+            out.stale.note(i);
         }
     }
     out

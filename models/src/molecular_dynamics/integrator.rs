@@ -7,9 +7,13 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
-use super::drift::{DriftContext, kick, kick_and_drift};
+use super::drift::{DriftContext, Stale, kick, kick_and_drift};
 use super::forces::{Fixed, ForceScratch, accelerations};
 use crate::neighbor_list::NeighborList;
+
+/// More particles than this to move the reference of, in one step, and
+/// the list is built instead.
+const MOVED_MAX: usize = 16;
 
 /// One replica's MD state, generic over the contact law so that the
 /// built-in law is inlined into the force loop.
@@ -24,6 +28,8 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
     min_radius: f64,
     scratch: ForceScratch,
     leaving: Vec<u32>,
+    /// The particles whose references went stale this step.
+    moved: Vec<u32>,
     /// From this many particles the steps split over the threads
     /// ([`MolecularDynamics::parallel_from`]).
     parallel_from: usize,
@@ -46,6 +52,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             min_radius: f64::INFINITY,
             scratch: ForceScratch::default(),
             leaving: Vec::new(),
+            moved: Vec::new(),
             parallel_from: model.parallel_from,
         }
     }
@@ -78,10 +85,10 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     }
 
     /// The first half kick and the drift. Notes who crossed the exit (in
-    /// `leaving`, ascending) and returns whether some particle moved more
-    /// than half the skin since the list was built; fails when one moves
-    /// more than half the smallest radius in a step.
-    fn kick_and_drift(&mut self, world: &mut World) -> Result<bool> {
+    /// `leaving`, ascending) and returns who moved more than half the skin
+    /// from their reference positions; fails when one moves more than half
+    /// the smallest radius in a step.
+    fn kick_and_drift(&mut self, world: &mut World) -> Result<Stale> {
         let split = self.split();
         let scene = world.scene_arc().clone();
         let periodic = world.grid().layout().periodicity().cloned();
@@ -176,7 +183,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         // the list as it was, so that it is rebuilt on the same steps as in
         // a run never interrupted (its contents change no bit of a force)
         self.neighbors = s.neighbors;
-        self.neighbors.index_walls(world);
+        self.neighbors.restored(world);
         self.recycler.restore_waiting(s.waiting, n)?;
         self.step = s.step;
         Ok(())
@@ -184,20 +191,36 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
 
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
         self.step += 1;
-        let mut rebuild = false;
+        // who came back in (their references are stale), and whether one
+        // went out to wait (the list must lose it)
+        let (moved, mut rebuild) = (&mut self.moved, false);
+        moved.clear();
         self.recycler
-            .retry_waiting(world, rng, events, |_| rebuild = true);
+            .retry_waiting(world, rng, events, |i| moved.push(i as u32));
 
         let stale = self.kick_and_drift(world)?;
 
         // exits and reinjection, in index order
         for k in 0..self.leaving.len() {
-            rebuild = true;
-            self.recycler
-                .recycle(self.leaving[k] as usize, world, rng, events);
+            let i = self.leaving[k];
+            if self.recycler.recycle(i as usize, world, rng, events) {
+                self.moved.push(i);
+            } else {
+                rebuild = true;
+            }
         }
 
-        if rebuild || stale {
+        // a few particles that moved half a skin, or came back in (discs in
+        // flight above a pile, most often), move their references and add
+        // their new pairs instead of the list being built
+        match stale.few() {
+            Some(few) => self.moved.extend_from_slice(few),
+            None => rebuild = true,
+        }
+        if rebuild
+            || self.moved.len() > MOVED_MAX
+            || !(self.moved.is_empty() || self.neighbors.update(world, &self.moved))
+        {
             self.neighbors.build(world, self.split());
         }
         self.compute_accelerations(world);
@@ -254,6 +277,24 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     /// The accelerations the integrator uses now.
     pub fn accelerations(&self) -> &[DVec2] {
         &self.accel
+    }
+
+    /// Accelerations from the world's current state through the
+    /// integrator's own Verlet list as it stands, not built again (for
+    /// tests: the list must hold every touching pair at every step).
+    pub fn accelerations_from_its_list(&self, world: &World) -> Vec<DVec2> {
+        let mut acc = vec![DVec2::ZERO; world.len()];
+        let mut scratch = ForceScratch::default();
+        accelerations(
+            &*self.contact,
+            &self.neighbors,
+            world,
+            &self.fixed,
+            &mut acc,
+            &mut scratch,
+            false,
+        );
+        acc
     }
 }
 
