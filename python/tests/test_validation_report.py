@@ -127,3 +127,9 @@ def test_the_report_refits_beverloo_as_discflow_does():
             for key in ("C", "k", "beta", "chi2", "C_stderr", "k_stderr"):
                 assert abs(mine[key] - f[key]) <= 1e-8 * abs(f[key]), (name, f["label"], key, mine[key], f[key])
             assert mine["dof"] == f["dof"]
+
+
+def test_the_jo_power_law_is_read_off_log_log_axes():
+    curves = [curve.Curve(a, [], {"flow_rate": {"mean": 0.2 * a**1.3}}) for a in (0.062, 0.128, 0.333, 0.439)]
+    assert abs(fig3.power_law(curves) - 1.3) < 1e-12
+    assert fig3.power_law(curves[:1]) is None

@@ -3,6 +3,7 @@ strengths, with clogged and over-dispersed points shown apart."""
 
 from __future__ import annotations
 
+import math
 import re
 
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
@@ -161,7 +162,21 @@ def clog_window(s: Study, curves: list[Curve]) -> str:
     for c in curves:
         jo = c.reference["flow_rate"]["mean"]
         rows.append(f"| {c.alpha} | {jo:.5f} | {1 / jo:.0f} | {window * jo:.0f} |" if jo else f"| {c.alpha} | 0 | — | — |")
-    return "The clog rule in each driving strength's own time (without an obstacle):\n\n" + "\n".join(rows)
+    text = "The clog rule in each driving strength's own time (without an obstacle):\n\n" + "\n".join(rows)
+    slope = power_law(curves)
+    if slope is not None:
+        text += f"\n\n`J_o` grows as α^{slope:.2f} across these α (least squares on log `J_o` against log α)."
+    return text
+
+
+def power_law(curves: list[Curve]) -> float | None:
+    """The exponent k of J_o ∝ α^k, fitted on log-log axes."""
+    pts = [(math.log(c.alpha), math.log(c.reference["flow_rate"]["mean"])) for c in curves if c.alpha > 0 and c.reference["flow_rate"]["mean"]]
+    if len(pts) < 2:
+        return None
+    mx, my = sum(x for x, _ in pts) / len(pts), sum(y for _, y in pts) / len(pts)
+    sxx = sum((x - mx) ** 2 for x, _ in pts)
+    return sum((x - mx) * (y - my) for x, y in pts) / sxx if sxx > 0 else None
 
 
 def block_fig3() -> str:
