@@ -84,7 +84,16 @@ def test_verdicts_follow_the_numbers(tmp_path, validation_at):
     write_study(tmp_path / "flat" / fig3.FIG3, flat)
     validation_at(tmp_path / "flat")
     verdicts = fig3.fig3_verdicts(fig3.fig3_curves(folders.study(fig3.FIG3)))
-    assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == ["not reproduced"]
+    assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == ["no peak resolved at these errors (±0.2%)"]
+
+    # a peak that falls after it, but at 1 within its errors
+    at_one = [0.9, 0.98, 1.002, 0.96, 0.95, 0.95, 0.95]
+    write_study(tmp_path / "one" / fig3.FIG3, [point(0.128, h, r, 0.002) for h, r in zip(heights, at_one)])
+    validation_at(tmp_path / "one")
+    verdicts = fig3.fig3_verdicts(fig3.fig3_curves(folders.study(fig3.FIG3)))
+    assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == [
+        "the peak is reproduced, above 1 is not (at 1 within 2 SE)"
+    ]
 
 
 def test_check_fails_when_the_document_drifts(tmp_path, monkeypatch):

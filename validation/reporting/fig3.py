@@ -82,17 +82,28 @@ def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
             z = (r[0] - 1) / r[1]
             local = has_local_peak(c)
             side = "below" if z < -Z_ONE else "above" if z > Z_ONE else "at"
-            ok = local and side == want
             number = f"max {fmt(*r)} at {c.peak()['params'][HEIGHT]:g} ({z:+.1f} SE from 1); " + (
                 "falls after it" if local else "no significant fall after it"
             )
-            out.append((f"α = {a}: {claim}", number, "reproduced" if ok else "not reproduced"))
+            if not local:
+                verdict = f"no peak resolved at these errors (±{100 * r[1]:.1f}%)"
+            elif side == want:
+                verdict = "reproduced"
+            else:
+                verdict = f"the peak is reproduced, {want} 1 is not ({side} 1 within 2 SE)" if side == "at" else "not reproduced"
+            out.append((f"α = {a}: {claim}", number, verdict))
     c333, others = by.get(0.333), [by[a] for a in (0.128, 0.222) if a in by]
     if c333 is not None and c333.peak() is not None and others:
         zs = [z_diff(peak_value(c333), peak_value(o)) for o in others]
         number = f"peak {fmt(*peak_value(c333))}; against 0.128, 0.222: " + ", ".join(f"{z:+.1f} SE" for z in zs)
-        ok = has_local_peak(c333) and all(z < -Z_ONE for z in zs)
-        out.append(("α = 0.333: peak slightly lower than at 0.128 and 0.222", number, "reproduced" if ok else "not reproduced"))
+        lower = [o.alpha for o, z in zip(others, zs) if z < -Z_ONE]
+        if not has_local_peak(c333) or not lower:
+            verdict = "not reproduced"
+        elif len(lower) == len(others):
+            verdict = "reproduced"
+        else:
+            verdict = "lower than at " + ", ".join(f"{a}" for a in lower) + " only"
+        out.append(("α = 0.333: peak slightly lower than at 0.128 and 0.222", number, verdict))
     c439 = by.get(0.439)
     if c439 is not None:
         drop = c439.largest_drop()
