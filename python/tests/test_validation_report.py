@@ -142,3 +142,24 @@ def test_the_jo_power_law_is_read_off_log_log_axes():
     curves = [curve.Curve(a, [], {"flow_rate": {"mean": 0.2 * a**1.3}}) for a in (0.062, 0.128, 0.333, 0.439)]
     assert abs(fig3.power_law(curves) - 1.3) < 1e-12
     assert fig3.power_law(curves[:1]) is None
+
+
+def test_a_straight_ji_is_called_linear_and_a_bent_one_is_not(tmp_path, validation_at):
+    from reporting import fig4a5a
+
+    def study(name, ji):
+        points = [
+            {
+                "params": {"boundaries.1.height": h},
+                "companions": {"cut": {"flow_rate": {"mean": ji(h), "stderr": 1e-4}}},
+            }
+            for h in (12.0, 14.0, 16.0, 18.0, 20.0, 23.0)
+        ]
+        write_study(tmp_path / name / fig4a5a.FIG4A, points)
+        validation_at(tmp_path / name)
+        return folders.study(fig4a5a.FIG4A)
+
+    slope, frac, _ = fig4a5a.ji_line(study("straight", lambda h: 0.007 * h - 0.03))
+    assert abs(slope - 0.007) < 1e-12 and frac < 1e-9
+    _, frac, z = fig4a5a.ji_line(study("bent", lambda h: 0.0005 * h * h))
+    assert frac > fig4a5a.LINEAR_TO and z > 3

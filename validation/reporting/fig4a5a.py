@@ -24,9 +24,46 @@ def ji_table(s: Study) -> str:
     return "\n".join(rows) + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per cycle."
 
 
+LINEAR_FROM = 12.0  # J_i is fitted with a line from this height on (above the clogging range)
+LINEAR_TO = 0.01  # and called linear when no point is further than this from the line
+
+
+def ji_line(s: Study) -> tuple[float, float, float] | None:
+    """J_i against H from LINEAR_FROM on, fitted with a straight line
+    weighted by the errors: (slope per d, the largest residual as a
+    fraction of J_i, the same in standard errors)."""
+    pts = []
+    for p in s.summary["points"]:
+        c = companion(p)
+        if c and p["params"][HEIGHT] >= LINEAR_FROM:
+            j, se = mean_se(c, "flow_rate")
+            if se > 0:
+                pts.append((p["params"][HEIGHT], j, se))
+    if len(pts) < 3:
+        return None
+    w = [1 / se**2 for _, _, se in pts]
+    sw = sum(w)
+    mx = sum(wi * h for wi, (h, _, _) in zip(w, pts)) / sw
+    my = sum(wi * j for wi, (_, j, _) in zip(w, pts)) / sw
+    slope = sum(wi * (h - mx) * (j - my) for wi, (h, j, _) in zip(w, pts)) / sum(wi * (h - mx) ** 2 for wi, (h, _, _) in zip(w, pts))
+    worst = max(pts, key=lambda q: abs(q[1] - my - slope * (q[0] - mx)) / q[1])
+    off = worst[1] - my - slope * (worst[0] - mx)
+    return slope, abs(off) / worst[1], abs(off) / worst[2]
+
+
 def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
     curve = Curve(alpha, s.summary["points"], s.summary["references"][0])
     out = []
+    line = ji_line(s)
+    if line is not None:
+        slope, frac, z = line
+        out.append(
+            (
+                f"α = {alpha}: `J_i` grows linearly with H/d",
+                f"a line from H/d = {LINEAR_FROM:g}: slope {slope:.5f} per d, largest residual {100 * frac:.2f}% ({z:.1f} SE)",
+                "reproduced" if frac < LINEAR_TO else "not reproduced",
+            )
+        )
     cross = crossing(curve.points)
     if alpha == 0.333:
         if cross is None:
