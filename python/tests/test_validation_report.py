@@ -163,3 +163,57 @@ def test_a_straight_ji_is_called_linear_and_a_bent_one_is_not(tmp_path, validati
     assert abs(slope - 0.007) < 1e-12 and frac < 1e-9
     _, frac, z = fig4a5a.ji_line(study("bent", lambda h: 0.0005 * h * h))
     assert frac > fig4a5a.LINEAR_TO and z > 3
+
+
+def md_point(height, ratio, jo, se=0.002, ji=None, key="boundaries.1.height"):
+    """An MD point whose J_a/J_o is `ratio` (and J_i/J_o `ji`, a companion)."""
+    p = {
+        "params": {key: height},
+        "runs": 6,
+        "clogged": 0,
+        "flow_rate": {"mean": ratio * jo, "stderr": se * jo},
+        "normalized": {"mean": ratio, "stderr": se},
+        "reference": 0,
+        "replicas": [{"egress": 1000, "flow_rate": ratio * jo, "clogged": False} for _ in range(6)],
+    }
+    if ji is not None:
+        p["companions"] = {"cut": {"runs": 6, "clogged": 0, "normalized": {"mean": ji, "stderr": se}}}
+    return p
+
+
+def write_md(folder, points, jo):
+    folder.mkdir(parents=True)
+    refs = [{"flow_rate": {"mean": jo, "stderr": 0.001 * jo}, "replicas": []}]
+    (folder / "summary.json").write_text(json.dumps({"points": points, "references": refs}))
+    (folder / "run.json").write_text(
+        json.dumps({"provenance": {"commit": "abcdef0123", "finished": "2026-12-17T00:00:00Z", "threads": 2}})
+    )
+
+
+def test_the_md_claims_follow_the_numbers(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    jo = 0.0319
+    heights = [9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 16.0]
+    # the paper's shape: a local peak below 1 at 12, a dip, J_i/J_o through 1 at 10.5
+    round_ = [0.37, 0.62, 0.75, 0.90, 0.83, 0.85, 0.87]
+    cut = [0.8, 0.95, 1.05, 1.2, 1.3, 1.4, 1.6]
+    write_md(tmp_path / md.MD_ROUND, [md_point(h, r, jo, ji=c) for h, r, c in zip(heights, round_, cut)], jo)
+    write_md(tmp_path / md.MD_FLAT, [md_point(h, r - 0.05, jo) for h, r in zip(heights, round_)], jo)
+    # the mixture's J_o 27% above, its heights in small diameters
+    write_md(tmp_path / md.MD_BI, [md_point(h * md.D_LARGE, r, 1.27 * jo) for h, r in zip(heights, round_)], 1.27 * jo)
+    dts = [md_point(dt, 1.0, 0.36, key="model.dt") for dt in (0.0025, 0.005, 0.01)]
+    write_md(tmp_path / md.MD_DT, dts, 0.36)
+    validation_at(tmp_path)
+    claims = {c: (n, v) for c, n, v, _ in md.md_claims()}
+    assert claims["(our check) MD `J_o` at g = 1e-4 does not depend on `dt` up to 0.01"][1] == "holds"
+    assert claims["MD, mono, round obstacle: a local peak below 1 at H/d ≈ 12"][1] == "reproduced"
+    assert claims["MD, bidisperse, round obstacle (H/d_l): a local peak below 1 at H/d ≈ 11.4"][1] == "shape reproduced, place not"
+    assert claims["MD: the round obstacle blocks less than the flat one"][1] == "reproduced"
+    assert claims["MD: `J_o` ≈ 0.0319 per time unit (monodisperse), at SPEC's g = 1e-4"][1] == "reproduced"
+    assert claims["MD: the mixture's `J_o` is 27% above the monodisperse one"][1] == "reproduced"
+    assert claims["MD: `J_a/J_o` ≳ 0.6 at H/d ≈ 10"][1] == "reproduced"
+    assert claims["MD: `J_i/J_o` passes 1 before the `J_a` peak"][1] == "reproduced"
+    assert claims["(hypothesis) the paper's H is measured to the obstacle's lower edge"][1] == "rejected"
+    # not run: a row that says so, no verdict
+    assert claims["MD, mono, round obstacle, at g = 8e-7: a local peak below 1 at H/d ≈ 12"] == ("not run yet", "—")

@@ -104,88 +104,98 @@ def jo_claim(s: Study, where: str, name: str) -> tuple[str, str, str, str]:
     )
 
 
-def md_claims() -> list[tuple[str, str, str, str]]:
-    out = [c for c in (dt_claim(MD_DT, "1e-4"), dt_claim(MD_WEAK_DT, "8e-7")) if c]
-    for claim in md_peak_claims(MD_ROUND, "mono, round obstacle", 1.0, (12, 12)):
-        out.append((*claim, MD_ROUND))
-    for claim in md_peak_claims(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12)):
-        out.append((*claim, MD_FLAT))
-    for claim in md_peak_claims(MD_BI, "bidisperse, round obstacle (H/d_l)", D_LARGE, (11.4, 11.4)):
-        out.append((*claim, MD_BI))
-    r, f = study(MD_ROUND), study(MD_FLAT)
-    if r and f:
-        # "blocks less": J_a/J_o higher at the heights both ran, compared point by point
-        both = {p["params"][HEIGHT]: p for p in r.summary["points"]}
-        zs = [z_diff(mean_se(both[p["params"][HEIGHT]], "normalized"), mean_se(p, "normalized"))
-              for p in f.summary["points"] if p["params"][HEIGHT] in both]
-        higher = sum(z > Z_ONE for z in zs)
-        lower = sum(z < -Z_ONE for z in zs)
+Claim = tuple[str, str, str, str]  # (the paper's claim, discflow's number, verdict, folders)
+
+
+def peak_rows(name: str, what: str, scale: float, where: tuple[float, float]) -> list[Claim]:
+    return [(*claim, name) for claim in md_peak_claims(name, what, scale, where)]
+
+
+def round_against_flat(r: Study, f: Study) -> Claim:
+    """"Blocks less": `J_a/J_o` higher at the heights both ran, point by point."""
+    both = {p["params"][HEIGHT]: p for p in r.summary["points"]}
+    zs = [
+        z_diff(mean_se(both[p["params"][HEIGHT]], "normalized"), mean_se(p, "normalized"))
+        for p in f.summary["points"]
+        if p["params"][HEIGHT] in both
+    ]
+    higher, lower = sum(z > Z_ONE for z in zs), sum(z < -Z_ONE for z in zs)
+    return (
+        "MD: the round obstacle blocks less than the flat one",
+        f"round above flat by > 2 SE at {higher} of {len(zs)} heights, below at {lower}",
+        "reproduced" if higher > lower and higher > 0 else "not reproduced",
+        f"{MD_ROUND}/, {MD_FLAT}/",
+    )
+
+
+def mixture_ratio(r: Study, b: Study) -> Claim:
+    ratio = mean_se(b.summary["references"][0], "flow_rate")
+    mono = mean_se(r.summary["references"][0], "flow_rate")
+    q = ratio[0] / mono[0] if mono[0] > 0 else math.nan
+    dq = q * math.hypot(ratio[1] / ratio[0], mono[1] / mono[0]) if q > 0 else math.nan
+    return (
+        "MD: the mixture's `J_o` is 27% above the monodisperse one",
+        f"ratio {q:.3f} ± {dq:.3f} ({(q - 1.27) / dq:+.1f} SE from 1.27)",
+        "reproduced" if abs(q - 1.27) < Z_ONE * dq else "not reproduced",
+        f"{MD_ROUND}/, {MD_BI}/",
+    )
+
+
+def round_curve_claims(r: Study) -> list[Claim]:
+    """What the monodisperse round-obstacle curve says besides its peak:
+    `J_a/J_o` at H/d = 10, where `J_i/J_o` passes 1, and the lower-edge
+    reading of H."""
+    out = []
+    c = md_curve(r)
+    at10 = next((p for p in c.usable() if p["params"][HEIGHT] == 10.0), None)
+    if at10:
+        v = mean_se(at10, "normalized")
+        ok = v[0] + Z_ONE * v[1] >= 0.6
+        out.append(("MD: `J_a/J_o` ≳ 0.6 at H/d ≈ 10", fmt(*v), "reproduced" if ok else "not reproduced", f"{MD_ROUND}/"))
+    cross = crossing(c.points)
+    pk = c.peak(*MD_WINDOW) if has_local_peak(c, *MD_WINDOW) else None
+    if cross and pk:
+        h, dh = cross
+        ok = h < pk["params"][HEIGHT] and (pk["params"][HEIGHT] - h) > Z_ONE * dh
         out.append(
             (
-                "MD: the round obstacle blocks less than the flat one",
-                f"round above flat by > 2 SE at {higher} of {len(zs)} heights, below at {lower}",
-                "reproduced" if higher > lower and higher > 0 else "not reproduced",
-                f"{MD_ROUND}/, {MD_FLAT}/",
+                "MD: `J_i/J_o` passes 1 before the `J_a` peak",
+                f"`J_i/J_o` = 1 at {h:.2f} ± {dh:.2f}; peak at {pk['params'][HEIGHT]:g}",
+                "reproduced" if ok else "not reproduced",
+                f"{MD_ROUND}/",
             )
         )
+    if pk:
+        # the obstacle's height read to its lower edge: every H moves down by D/2
+        edge = pk["params"][HEIGHT] - 9.296 / 2
+        out.append(
+            (
+                "(hypothesis) the paper's H is measured to the obstacle's lower edge",
+                f"our peak's centre height {pk['params'][HEIGHT]:g} is {edge:.2f} to the edge; the paper's peak is at 12",
+                "rejected" if abs(edge - 12) > 1 else "consistent",
+                f"{MD_ROUND}/",
+            )
+        )
+    return out
+
+
+def md_claims() -> list[Claim]:
+    out = [c for c in (dt_claim(MD_DT, "1e-4"), dt_claim(MD_WEAK_DT, "8e-7")) if c]
+    out += peak_rows(MD_ROUND, "mono, round obstacle", 1.0, (12, 12))
+    out += peak_rows(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12))
+    out += peak_rows(MD_BI, "bidisperse, round obstacle (H/d_l)", D_LARGE, (11.4, 11.4))
+    r, f, w, b = study(MD_ROUND), study(MD_FLAT), study(MD_WEAK), study(MD_BI)
+    if r and f:
+        out.append(round_against_flat(r, f))
     if r:
         out.append(jo_claim(r, "at SPEC's g = 1e-4", MD_ROUND))
-    w = study(MD_WEAK)
     if w:
         out.append(jo_claim(w, "at g = 8e-7", MD_WEAK))
-    for claim in md_peak_claims(MD_WEAK, "mono, round obstacle, at g = 8e-7", 1.0, (12, 12)):
-        out.append((*claim, MD_WEAK))
-    b = study(MD_BI)
+    out += peak_rows(MD_WEAK, "mono, round obstacle, at g = 8e-7", 1.0, (12, 12))
     if r and b:
-        ratio = mean_se(b.summary["references"][0], "flow_rate")
-        mono = mean_se(r.summary["references"][0], "flow_rate")
-        q = ratio[0] / mono[0] if mono[0] > 0 else math.nan
-        dq = q * math.hypot(ratio[1] / ratio[0], mono[1] / mono[0]) if q > 0 else math.nan
-        out.append(
-            (
-                "MD: the mixture's `J_o` is 27% above the monodisperse one",
-                f"ratio {q:.3f} ± {dq:.3f} ({(q - 1.27) / dq:+.1f} SE from 1.27)",
-                "reproduced" if abs(q - 1.27) < Z_ONE * dq else "not reproduced",
-                f"{MD_ROUND}/, {MD_BI}/",
-            )
-        )
+        out.append(mixture_ratio(r, b))
     if r:
-        c = md_curve(r)
-        at10 = next((p for p in c.usable() if p["params"][HEIGHT] == 10.0), None)
-        if at10:
-            v = mean_se(at10, "normalized")
-            out.append(
-                (
-                    "MD: `J_a/J_o` ≳ 0.6 at H/d ≈ 10",
-                    fmt(*v),
-                    "reproduced" if v[0] + Z_ONE * v[1] >= 0.6 else "not reproduced",
-                    f"{MD_ROUND}/",
-                )
-            )
-        cross = crossing(c.points)
-        pk = c.peak(*MD_WINDOW) if has_local_peak(c, *MD_WINDOW) else None
-        if cross and pk:
-            h, dh = cross
-            ok = h < pk["params"][HEIGHT] and (pk["params"][HEIGHT] - h) > Z_ONE * dh
-            out.append(
-                (
-                    "MD: `J_i/J_o` passes 1 before the `J_a` peak",
-                    f"`J_i/J_o` = 1 at {h:.2f} ± {dh:.2f}; peak at {pk['params'][HEIGHT]:g}",
-                    "reproduced" if ok else "not reproduced",
-                    f"{MD_ROUND}/",
-                )
-            )
-        if pk:
-            # the obstacle's height read to its lower edge: every H moves down by D/2
-            edge = pk["params"][HEIGHT] - 9.296 / 2
-            out.append(
-                (
-                    "(hypothesis) the paper's H is measured to the obstacle's lower edge",
-                    f"our peak's centre height {pk['params'][HEIGHT]:g} is {edge:.2f} to the edge; the paper's peak is at 12",
-                    "rejected" if abs(edge - 12) > 1 else "consistent",
-                    f"{MD_ROUND}/",
-                )
-            )
+        out += round_curve_claims(r)
     return out
 
 
