@@ -217,3 +217,71 @@ def test_the_md_claims_follow_the_numbers(tmp_path, validation_at):
     assert claims["(hypothesis) the paper's H is measured to the obstacle's lower edge"][1] == "rejected"
     # not run: a row that says so, no verdict
     assert claims["MD, mono, round obstacle, at g = 8e-7: a local peak below 1 at H/d ≈ 12"] == ("not run yet", "—")
+
+
+def ccdf_point(height, tail, hits, se=0.0002):
+    """A Fig. 4b point whose P(Δt ≥ x) is `tail(x)` and P(|n_hit| ≥ x)
+    `hits(x)`, each with a band of ±1.96 `se`."""
+
+    def result(f):
+        xs = list(range(1, 201))
+        ps = [f(x) for x in xs]
+        return {"ccdf": {"x": xs, "p": ps}, "band": {"lower": [p - 1.96 * se for p in ps], "upper": [p + 1.96 * se for p in ps]}, "events": 1000}
+
+    return {
+        "params": {"boundaries.1.height": height},
+        "runs": 5,
+        "clogged": 0,
+        "observers": {"EgressIntervals": result(tail), "HitStatistics": result(hits)},
+    }
+
+
+def test_the_ccdf_verdicts_follow_the_tails(tmp_path, validation_at):
+    from reporting import fig4b5b6 as ccdf
+
+    heights = [9.0, 11.0, 13.5, 15.0, 17.0, 20.0, 23.0, 26.0]
+    # α = 0.333: P(Δt ≥ 100) falls A→B→C, rises C→D, then stays (E–H);
+    # its hit tails spread by a factor 16 across the heights
+    at100 = [0.38, 0.013, 0.0016, 0.0039, 0.0035, 0.0034, 0.0034, 0.0035]
+    at10 = [0.02, 0.01, 0.0098, 0.03, 0.06, 0.1, 0.157, 0.15]
+    write_study(
+        tmp_path / ccdf.FIG4B,
+        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x, n=n: n if x >= 10 else 0.9) for h, t, n in zip(heights, at100, at10)],
+    )
+    # α = 0.439: the same fall to C, no rise after it; hit tails spread by 2
+    flat = [0.38, 0.013, 0.0016, 0.0016, 0.0017, 0.0016, 0.0016, 0.0017]
+    write_study(
+        tmp_path / ccdf.FIG5B,
+        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x, k=k: (0.05 + 0.01 * k) if x >= 10 else 0.9) for k, (h, t) in enumerate(zip(heights, flat))],
+    )
+    validation_at(tmp_path)
+    a, b = folders.study(ccdf.FIG4B), folders.study(ccdf.FIG5B)
+    v333 = {c: v for c, _, v in ccdf.ccdf_verdicts(a, 0.333)}
+    assert v333 == {
+        "α = 0.333: P(Δt ≥ τ) falls along A–B–C": "reproduced",
+        "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)": "reproduced",
+        "α = 0.333: no clear trend along E–F–G–H": "reproduced",
+    }
+    v439 = {c: v for c, _, v in ccdf.ccdf_verdicts(b, 0.439)}
+    assert v439["α = 0.439: no such rise after C"] == "reproduced"
+    assert ccdf.hit_verdict(a, b)[2] == "reproduced"
+    assert ccdf.hit_verdict(b, a)[2] == "not reproduced"
+    table = ccdf.ccdf_table(a)
+    assert "| P(Δt ≥ 100) | 3.80e-01 ± 2.0e-04 |" in table, table
+
+
+def test_a_hypothesis_is_on_the_papers_curve_only_with_its_peak_and_its_value_at_10(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    jo = 0.3
+    heights = [9.0, 10.0, 11.0, 11.5, 12.0, 13.0, 14.0, 16.0]
+    on = [0.4, 0.65, 0.8, 0.9, 0.85, 0.84, 0.86, 0.87]  # peak below 1 at 11.5, 0.65 at 10
+    off = [0.3, 0.45, 0.6, 0.7, 0.75, 0.85, 0.8, 0.82]  # peak at 13, 0.45 at 10
+    damping, equal_mass = md.MD_HYPOTHESES[0][0], md.MD_HYPOTHESES[1][0]
+    write_md(tmp_path / damping, [md_point(h, r, jo) for h, r in zip(heights, on)], jo)
+    write_md(tmp_path / equal_mass, [md_point(h * md.D_LARGE, r, jo) for h, r in zip(heights, off)], jo)
+    validation_at(tmp_path)
+    rows = {r.split(" | ")[0].lstrip("| "): r for r in md.block_md_hypotheses().splitlines()[2:]}
+    assert rows[md.MD_HYPOTHESES[0][1]].endswith(f"| yes | `{damping}/` |"), rows
+    assert rows[md.MD_HYPOTHESES[1][1]].endswith(f"| no | `{equal_mass}/` |"), rows
+    assert "not run yet" in rows[md.MD_HYPOTHESES[2][1]]
