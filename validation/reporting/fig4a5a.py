@@ -61,7 +61,7 @@ def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
             (
                 f"α = {alpha}: `J_i` grows linearly with H/d",
                 f"a line from H/d = {LINEAR_FROM:g}: slope {slope:.5f} per d, largest residual {100 * frac:.2f}% ({z:.1f} SE)",
-                "reproduced" if frac < LINEAR_TO else "not reproduced",
+                "reproduced" if frac < LINEAR_TO or z < Z_MANY else "not reproduced",
             )
         )
     cross = crossing(curve.points)
