@@ -171,12 +171,13 @@ impl NeighborList {
 
     /// Moves the reference of each particle of `moved` (active) to where
     /// it is now, and its slots in the list's grid of references and in the
-    /// world's grid with it, without a build; adds the pairs that keep the list valid: with each other
-    /// active particle whose reference lies within the sum of their radii
-    /// and the skin. Every boundary piece it could touch within half a skin
-    /// must already be in its wall row. The list then
-    /// still holds every pair and piece that can touch before some particle
-    /// moves half a skin from its reference, and no force changes by a bit
+    /// world's grid with it, without a build; adds the pairs that keep the
+    /// list valid: with each other active particle whose reference lies
+    /// within the sum of their radii and the skin. Every boundary piece it
+    /// could touch within half a skin must already be in its wall row. The
+    /// list then still holds every pair and piece that can touch before
+    /// some particle moves half a skin from its reference, and no force
+    /// changes by a bit
     /// (the pairs that do not touch add nothing, and the ones that do are
     /// summed in row order). A disc in flight above a pile, or shot up out
     /// of it, would otherwise force a build every few dozen steps.

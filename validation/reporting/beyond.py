@@ -10,7 +10,7 @@ import math
 import re
 
 from .folders import folder
-from .stats import fmt
+from .stats import fmt, line as fit_line
 
 FIELDS = "fields-tetris"
 AVALANCHES = ("avalanches-tetris", "avalanches-md")
@@ -165,11 +165,8 @@ def beverloo_refit(w, j, se, beta: float | None = 1.5) -> dict:
     subset of the widths, which the run's analyses did not make; a test
     checks it against them on all widths."""
     z = [v ** (2 / 3) for v in j]
-    wt = [(1.5 * v ** (1 / 3) / s) ** 2 for v, s in zip(j, se)]
-    sw, sx, sy = sum(wt), sum(a * x for a, x in zip(wt, w)), sum(a * y for a, y in zip(wt, z))
-    sxx, sxy = sum(a * x * x for a, x in zip(wt, w)), sum(a * x * y for a, x, y in zip(wt, w, z))
-    slope = (sw * sxy - sx * sy) / (sw * sxx - sx * sx)
-    p = [slope**1.5, min(-(sy - slope * sx) / sw / slope, min(w) * (1 - 1e-3))] + ([1.5] if beta is None else [])
+    slope, intercept = fit_line(w, z, [(1.5 * v ** (1 / 3) / s) ** 2 for v, s in zip(j, se)])
+    p = [slope**1.5, min(-intercept / slope, min(w) * (1 - 1e-3))] + ([1.5] if beta is None else [])
 
     def model(x, p):
         b = p[2] if beta is None else beta

@@ -8,7 +8,7 @@ import re
 
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
 from .folders import Study, claim_rows, folder, pending, study
-from .stats import Z_MANY, Z_ONE, dispersion, fmt, mean_se, z_diff, z_prop
+from .stats import Z_MANY, Z_ONE, dispersion, fmt, line, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
 DISPERSED = 4.0  # dispersion above which a point's replicas are listed
@@ -185,9 +185,8 @@ def power_law(curves: list[Curve]) -> float | None:
     pts = [(math.log(c.alpha), math.log(c.reference["flow_rate"]["mean"])) for c in curves if c.alpha > 0 and c.reference["flow_rate"]["mean"]]
     if len(pts) < 2:
         return None
-    mx, my = sum(x for x, _ in pts) / len(pts), sum(y for _, y in pts) / len(pts)
-    sxx = sum((x - mx) ** 2 for x, _ in pts)
-    return sum((x - mx) * (y - my) for x, y in pts) / sxx if sxx > 0 else None
+    fit = line([x for x, _ in pts], [y for _, y in pts])
+    return fit[0] if fit else None
 
 
 def block_fig3() -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from .curve import HEIGHT, Curve, companion, crossing, has_local_peak
 from .folders import Study, block_of, claim_rows
-from .stats import Z_MANY, Z_ONE, fmt, mean_se
+from .stats import Z_MANY, Z_ONE, fmt, line, mean_se
 
 FIG4A, FIG5A = "fig4a-alpha333", "fig5a-alpha439"
 
@@ -41,14 +41,13 @@ def ji_line(s: Study) -> tuple[float, float, float] | None:
                 pts.append((p["params"][HEIGHT], j, se))
     if len(pts) < 3:
         return None
-    w = [1 / se**2 for _, _, se in pts]
-    sw = sum(w)
-    mx = sum(wi * h for wi, (h, _, _) in zip(w, pts)) / sw
-    my = sum(wi * j for wi, (_, j, _) in zip(w, pts)) / sw
-    slope = sum(wi * (h - mx) * (j - my) for wi, (h, j, _) in zip(w, pts)) / sum(wi * (h - mx) ** 2 for wi, (h, _, _) in zip(w, pts))
-    worst = max(pts, key=lambda q: abs(q[1] - my - slope * (q[0] - mx)) / q[1])
-    off = worst[1] - my - slope * (worst[0] - mx)
-    return slope, abs(off) / worst[1], abs(off) / worst[2]
+    fit = line([h for h, _, _ in pts], [j for _, j, _ in pts], [1 / se**2 for _, _, se in pts])
+    if fit is None:
+        return None
+    slope, intercept = fit
+    worst = max(pts, key=lambda q: abs(q[1] - slope * q[0] - intercept) / q[1])
+    off = abs(worst[1] - slope * worst[0] - intercept)
+    return slope, off / worst[1], off / worst[2]
 
 
 def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:

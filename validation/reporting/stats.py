@@ -51,6 +51,20 @@ def dispersion(point: dict) -> float:
     return var / m if m > 0 else math.nan
 
 
+def line(xs: list[float], ys: list[float], weights: list[float] | None = None) -> tuple[float, float] | None:
+    """The least-squares line y = slope x + intercept through the points,
+    weighted by `weights` (all 1 when None); None when x does not vary."""
+    w = weights or [1.0] * len(xs)
+    sw = sum(w)
+    mx = sum(a * x for a, x in zip(w, xs)) / sw
+    my = sum(a * y for a, y in zip(w, ys)) / sw
+    sxx = sum(a * (x - mx) ** 2 for a, x in zip(w, xs))
+    if sxx <= 0:
+        return None
+    slope = sum(a * (x - mx) * (y - my) for a, x, y in zip(w, xs, ys)) / sxx
+    return slope, my - slope * mx
+
+
 def z_prop(k1: int, n1: int, k2: int, n2: int) -> float:
     """Two-proportion z statistic for k1/n1 > k2/n2 (pooled)."""
     p = (k1 + k2) / (n1 + n2)

@@ -80,13 +80,12 @@ impl Stale {
         self.count = self.count.saturating_add(1);
     }
 
+    /// `self` and then `later`: the same as one run over both.
     fn then(mut self, later: Stale) -> Stale {
         for &i in &later.first[..later.count.min(Self::KEPT)] {
-            if self.count < Self::KEPT {
-                self.first[self.count] = i;
-            }
-            self.count = self.count.saturating_add(1);
+            self.note(i as usize);
         }
+        // the ones `later` counted but did not keep
         self.count = self
             .count
             .saturating_add(later.count.saturating_sub(Self::KEPT));
