@@ -177,10 +177,10 @@ impl NeighborList {
     /// could touch within half a skin must already be in its wall row. The
     /// list then still holds every pair and piece that can touch before
     /// some particle moves half a skin from its reference, and no force
-    /// changes by a bit
-    /// (the pairs that do not touch add nothing, and the ones that do are
-    /// summed in row order). A disc in flight above a pile, or shot up out
-    /// of it, would otherwise force a build every few dozen steps.
+    /// changes by a bit (the pairs that do not touch add nothing, and the
+    /// ones that do are summed in row order). A disc in flight above a
+    /// pile, or shot up out of it, would otherwise force a build every few
+    /// dozen steps.
     ///
     /// Returns false when a row has no room left for a pair, or a piece is
     /// missing: the list must then be built (which resets every reference).
