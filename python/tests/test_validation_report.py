@@ -285,3 +285,44 @@ def test_a_hypothesis_is_on_the_papers_curve_only_with_its_peak_and_its_value_at
     assert rows[md.MD_HYPOTHESES[0][1]].endswith(f"| yes | `{damping}/` |"), rows
     assert rows[md.MD_HYPOTHESES[1][1]].endswith(f"| no | `{equal_mass}/` |"), rows
     assert "not run yet" in rows[md.MD_HYPOTHESES[2][1]]
+
+
+def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
+    class Part:
+        @staticmethod
+        def claims():
+            return [
+                "| the peak is above 1 | 1.03 ± 0.01 | reproduced | `a/` |",
+                "| the fraction is under 1% | 1.6% ± 0.1% | not reproduced | `b/` |",
+                "| the peak is above 1 | 1.01 ± 0.01 | the peak is reproduced, above 1 is not | `c/` |",
+                "| the MD curve | not run yet | — | `d/` |",
+                "| (external check) the pressure | 4.93 ± 0.01 | differs by +0.1% | `e/` |",
+                "| the snapshot | drawn | not testable from the paper's text | `f/` |",
+            ]
+
+    monkeypatch.setattr(document, "PARTS", [Part])
+    listed = document.block_differences().splitlines()
+    assert listed == [
+        "- the fraction is under 1%: **not reproduced** (1.6% ± 0.1%; `b/`)",
+        "- the peak is above 1: **the peak is reproduced, above 1 is not** (1.01 ± 0.01; `c/`)",
+    ]
+    monkeypatch.setattr(document, "PARTS", [])
+    assert document.block_differences() == "Every claim tested so far is reproduced."
+
+
+def test_the_ji_table_lists_the_replicas_of_a_bimodal_point(tmp_path, validation_at):
+    from reporting import fig4a5a
+
+    steady = point(0.333, 12.0, 1.2, 0.004)
+    split = point(0.333, 13.0, 1.3, 0.06)
+    # One replica of the cut hopper flows at 0.8 of the others' rate.
+    cut = [{"egress": 6000, "flow_rate": 0.065, "clogged": False} for _ in range(7)]
+    cut.append({"egress": 4000, "flow_rate": 0.04, "clogged": False})
+    for p, replicas in ((steady, steady["replicas"]), (split, cut)):
+        p["companions"] = {"cut": {**p, "replicas": replicas}}
+    write_study(tmp_path / fig4a5a.FIG4A, [steady, split])
+    validation_at(tmp_path)
+    table = fig4a5a.ji_table(folders.study(fig4a5a.FIG4A))
+    assert "| 13 | 1.300 ± 0.060 | 0/8 | 1.300 ± 0.060 ‡ | 0/8 |" in table
+    assert "| 12 | 1.200 ± 0.004 | 0/8 | 1.200 ± 0.004 | 0/8 |" in table
+    assert table.endswith("- `J_i/J_o`, H/d = 13 (dispersion 87): 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 0.80")

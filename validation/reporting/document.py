@@ -26,7 +26,24 @@ def block_claims() -> str:
     return "\n".join(rows)
 
 
-BLOCKS = {"claims": block_claims}
+# Verdicts that need no explaining in "Where we differ from the paper".
+AGREEING = ("reproduced", "agrees", "—", "not testable")
+
+
+def block_differences() -> str:
+    """The paper's claims whose verdict is not an agreement, for the section
+    that explains them, so that it cannot leave one out. (The external
+    checks of the engine have their own section.)"""
+    items = []
+    for part in PARTS:
+        for row in part.claims():
+            claim, number, verdict, where = row.strip("| ").split(" | ")
+            if not verdict.startswith(AGREEING) and not claim.startswith("(external check)"):
+                items.append(f"- {claim}: **{verdict}** ({number}; {where})")
+    return "\n".join(items) if items else "Every claim tested so far is reproduced."
+
+
+BLOCKS = {"claims": block_claims, "differences": block_differences}
 for _part in PARTS:
     BLOCKS.update(_part.BLOCKS)
 

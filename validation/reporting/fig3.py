@@ -8,12 +8,9 @@ import re
 
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
 from .folders import Study, claim_rows, folder, pending, study
-from .stats import Z_MANY, Z_ONE, dispersion, fmt, line, mean_se, z_diff, z_prop
+from .stats import DISPERSED, Z_MANY, Z_ONE, dispersed_line, dispersed_list, fmt, line, mark, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
-DISPERSED = 4.0  # dispersion above which a point's replicas are listed
-
-
 def fig3_curves(s: Study) -> list[Curve]:
     refs = s.summary["references"]
     by_alpha: dict[float, list[dict]] = {}
@@ -34,8 +31,7 @@ def fig3_table(curves: list[Curve]) -> str:
             if p not in c.usable():
                 cells.append(f"—{clog}")
             else:
-                mark = " ‡" if dispersion(p) > DISPERSED else ""
-                cells.append(fmt(*mean_se(p, "normalized")) + mark + clog)
+                cells.append(fmt(*mean_se(p, "normalized")) + mark(p) + clog)
         rows.append(f"| {h:g} | " + " | ".join(cells) + " |")
     jo = [fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves]
     rows.append("| `J_o` | " + " | ".join(jo) + " |")
@@ -124,16 +120,12 @@ def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
 
 
 def bimodal_list(curves: list[Curve]) -> str:
-    lines = []
-    for c in curves:
-        for p in c.usable():
-            d = dispersion(p)
-            if d > DISPERSED:
-                values = ", ".join(f"{r['flow_rate'] / c.reference['flow_rate']['mean']:.2f}" for r in p["replicas"] if not r["clogged"])
-                lines.append(f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g} (dispersion {d:.0f}): {values}")
-    if not lines:
-        return "No point's replicas are over-dispersed."
-    return "Points marked ‡, each replica's `J_a/J_o` (the mean ± SE above does not describe these):\n\n" + "\n".join(lines)
+    lines = [
+        dispersed_line(f"α = {c.alpha}, H/d = {p['params'][HEIGHT]:g}", p, c.reference["flow_rate"]["mean"])
+        for c in curves
+        for p in c.usable()
+    ]
+    return dispersed_list(lines, "`J_a/J_o`")
 
 
 def clog_effect(curves: list[Curve]) -> str:

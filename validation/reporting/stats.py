@@ -51,6 +51,32 @@ def dispersion(point: dict) -> float:
     return var / m if m > 0 else math.nan
 
 
+DISPERSED = 4.0  # dispersion above which a point's replicas are listed
+
+
+def mark(point: dict) -> str:
+    """" ‡" after an over-dispersed point's value, else nothing."""
+    return " ‡" if dispersion(point) > DISPERSED else ""
+
+
+def dispersed_line(label: str, point: dict, jo: float) -> str | None:
+    """A list item of an over-dispersed point's flowing replicas, each as
+    its flow over `jo`; None for a point that is not over-dispersed."""
+    d = dispersion(point)
+    if not d > DISPERSED:
+        return None
+    values = ", ".join(f"{r['flow_rate'] / jo:.2f}" for r in point["replicas"] if not r["clogged"])
+    return f"- {label} (dispersion {d:.0f}): {values}"
+
+
+def dispersed_list(lines: list[str | None], what: str) -> str:
+    """The list under a table whose over-dispersed points are marked ‡."""
+    kept = [line for line in lines if line]
+    if not kept:
+        return "No point's replicas are over-dispersed."
+    return f"Points marked ‡, each replica's {what} (the mean ± SE above does not describe these):\n\n" + "\n".join(kept)
+
+
 def line(xs: list[float], ys: list[float], weights: list[float] | None = None) -> tuple[float, float] | None:
     """The least-squares line y = slope x + intercept through the points,
     weighted by `weights` (all 1 when None); None when x does not vary."""
