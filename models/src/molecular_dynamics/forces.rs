@@ -4,20 +4,20 @@
 use discflow_core::{ContactLaw, DVec2, ParticleState, World};
 
 use super::pair_forces::{
-    Discs, SplitScratch, Touching, add_pair_forces, add_pair_forces_split, same_radius,
+    Discs, FlatScratch, SplitScratch, add_pair_forces, add_pair_forces_split, same_radius,
 };
 use crate::neighbor_list::NeighborList;
 
 /// Working arrays kept between steps.
 #[derive(Default)]
 pub(super) struct ForceScratch {
-    touching: Vec<Touching>,
+    flat: FlatScratch,
     split: SplitScratch,
 }
 
 impl ForceScratch {
     pub(super) fn heap_bytes(&self) -> usize {
-        self.touching.capacity() * std::mem::size_of::<Touching>() + self.split.heap_bytes()
+        self.flat.heap_bytes() + self.split.heap_bytes()
     }
 }
 
@@ -104,14 +104,7 @@ pub(super) fn accelerations<C: ?Sized + ContactLaw>(
         );
     } else {
         acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
-        add_pair_forces(
-            contact,
-            neighbors,
-            discs,
-            periodic,
-            acc,
-            &mut scratch.touching,
-        );
+        add_pair_forces(contact, neighbors, discs, periodic, acc, &mut scratch.flat);
         for k in 0..neighbors.wall_rows() {
             let i = neighbors.wall_row(k).0;
             acc[i] = wall(k, acc[i]);

@@ -6,20 +6,13 @@
 //! nothing, so any list holding every touching pair gives the same bits —
 //! and so do the two ways of running the loop here, on one thread
 //! ([`add_pair_forces`]) and split over all threads
-//! ([`add_pair_forces_split`]).
+//! ([`add_pair_forces_split`]), both over runs of rows ([`rows_forces`]).
 
 use discflow_core::grid::Periodic;
 use discflow_core::{ContactLaw, DVec2};
 use rayon::prelude::*;
 
 use crate::neighbor_list::{NeighborList, per_task};
-
-/// A pair of a row that touches, by its partner (the separation is
-/// computed again from it: cheaper than storing it).
-#[derive(Clone, Copy, Default)]
-pub(super) struct Touching {
-    j: u32,
-}
 
 /// The particles' positions, velocities and radii.
 #[derive(Clone, Copy)]
@@ -69,65 +62,92 @@ impl Radius for Same {
     }
 }
 
-/// The forces of row `i`: calls `each(j, F)` for every touching pair in
-/// row order and returns their sum, the force on `i`.
+/// Whether two discs whose centres are `d` apart (minimum image) and whose
+/// radii sum to `reach` touch. Two at the same place do not (no normal).
+#[inline(always)]
+fn touches(d: DVec2, reach: f64) -> bool {
+    let r2 = d.length_squared();
+    r2 < reach * reach && r2 > 0.0
+}
+
+/// The contact force on `i` from `j` of a touching pair, whose centres are
+/// `d` apart, radii sum to `reach`, and relative velocity is `vi − vj`.
+#[inline(always)]
+fn pair_force<C: ?Sized + ContactLaw>(contact: &C, d: DVec2, reach: f64, dv: DVec2) -> DVec2 {
+    let dist = d.length_squared().sqrt();
+    let normal = d / dist;
+    normal * contact.normal_force(reach - dist, reach, dv.dot(normal), 1.0)
+}
+
+/// A touching pair of the list: row `i`, partner `j`.
+#[derive(Clone, Copy, Default)]
+struct Pair {
+    i: u32,
+    j: u32,
+}
+
+/// The pair forces of the rows `rows`: adds each row's sum to its entry of
+/// `row_sum` (which starts at row `rows.start`), and calls `each(j, F)` for
+/// every touching pair, rows ascending, partners ascending.
 ///
-/// The row is scanned twice: first every entry is tested and the touching
-/// ones are packed into `scratch` without a branch (about a third of a
-/// list's pairs are inside its skin but apart, and a branch on them
-/// mispredicts), then the forces of the packed ones are computed.
+/// Two passes over the run of rows. First every entry is tested and the
+/// touching ones are packed into `touching` without a branch (about a
+/// third of a list's pairs are inside its skin but apart, and a branch on
+/// them mispredicts). Then the packed pairs' forces are computed in one
+/// loop over the whole run, not row by row: a loop per row would end on a
+/// mispredicted branch at each particle, and each throws away the square
+/// roots and divisions of the pairs the processor had started (1.3× on the
+/// MD hopper; BENCHMARKS.md).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn row_forces<C: ?Sized + ContactLaw>(
+fn rows_forces<C: ?Sized + ContactLaw>(
     contact: &C,
-    i: usize,
-    row: &[u32],
+    list: &NeighborList,
+    rows: std::ops::Range<usize>,
     (x, v): (&[DVec2], &[DVec2]),
     r: impl Radius,
     image: &impl Fn(DVec2) -> DVec2,
-    scratch: &mut Vec<Touching>,
+    touching: &mut Vec<Pair>,
+    row_sum: &mut [DVec2],
     mut each: impl FnMut(usize, DVec2),
-) -> DVec2 {
-    // SAFETY (radius): i < rows <= r.len() (`check`)
-    let (xi, vi, ri) = (x[i], v[i], unsafe { r.of(i) });
-    if scratch.len() < row.len() {
-        scratch.resize(row.len(), Touching::default());
+) {
+    let first = rows.start;
+    let most = list.entries_of(rows.clone());
+    if touching.len() < most {
+        touching.resize(most, Pair::default());
     }
     // The accesses below skip their bounds checks (12% of the MD step):
     // every entry of a list is below its number of rows, which `check`
     // asserts is at most the length of the arrays (NeighborList's
     // invariant: `build` takes the entries from the grid, a restored list
     // is checked by `fits`); `m` counts kept entries.
-    debug_assert!(row.iter().all(|&j| (j as usize) < x.len()));
     let mut m = 0;
-    for &j in row {
-        let j = j as usize;
-        // SAFETY: j < rows <= x.len() = r.len() (above)
-        let (xj, rj) = unsafe { (*x.get_unchecked(j), r.of(j)) };
-        let d = image(xi - xj);
-        let reach = ri + rj;
-        let r2 = d.length_squared();
-        // SAFETY: m is at most the entries seen before this one, so
-        // m < row.len() <= scratch.len()
-        *unsafe { scratch.get_unchecked_mut(m) } = Touching { j: j as u32 };
-        // kept when it touches, overwritten by the next entry otherwise
-        m += (r2 < reach * reach && r2 > 0.0) as usize;
+    for i in rows {
+        let row = list.of(i);
+        debug_assert!(row.iter().all(|&j| (j as usize) < x.len()));
+        // SAFETY: i < rows <= x.len() = r.len() (`check`)
+        let (xi, ri) = unsafe { (*x.get_unchecked(i), r.of(i)) };
+        for &j in row {
+            // SAFETY: j < rows <= x.len() = r.len() (above)
+            let (xj, rj) = unsafe { (*x.get_unchecked(j as usize), r.of(j as usize)) };
+            // SAFETY: m is at most the entries seen before this one, so
+            // m < most <= touching.len()
+            *unsafe { touching.get_unchecked_mut(m) } = Pair { i: i as u32, j };
+            // kept when it touches, overwritten by the next entry otherwise
+            m += touches(image(xi - xj), ri + rj) as usize;
+        }
     }
-    let mut fi = DVec2::ZERO;
-    for t in &scratch[..m] {
-        let j = t.j as usize;
-        // SAFETY: j < rows <= x.len() = v.len() = r.len() (above)
-        let (xj, vj, rj) = unsafe { (*x.get_unchecked(j), *v.get_unchecked(j), r.of(j)) };
-        let d = image(xi - xj);
-        let reach = ri + rj;
-        let dist = d.length_squared().sqrt();
-        let normal = d / dist;
-        let f = contact.normal_force(reach - dist, reach, (vi - vj).dot(normal), 1.0);
-        let fv = normal * f;
-        fi += fv;
+    for &Pair { i, j } in &touching[..m] {
+        let (i, j) = (i as usize, j as usize);
+        // SAFETY: i, j < rows <= x.len() = v.len() = r.len() (above)
+        let fv = unsafe {
+            let (xi, vi, ri) = (*x.get_unchecked(i), *v.get_unchecked(i), r.of(i));
+            let (xj, vj, rj) = (*x.get_unchecked(j), *v.get_unchecked(j), r.of(j));
+            pair_force(contact, image(xi - xj), ri + rj, vi - vj)
+        };
+        row_sum[i - first] += fv;
         each(j, fv);
     }
-    fi
 }
 
 fn check(list: &NeighborList, d: Discs, force: &[DVec2]) {
@@ -160,48 +180,55 @@ macro_rules! specialised {
     };
 }
 
+/// Working arrays of [`add_pair_forces`], kept between steps.
+#[derive(Default)]
+pub(super) struct FlatScratch {
+    touching: Vec<Pair>,
+    row_sum: Vec<DVec2>,
+}
+
+impl FlatScratch {
+    pub(super) fn heap_bytes(&self) -> usize {
+        self.touching.capacity() * std::mem::size_of::<Pair>()
+            + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
+    }
+}
+
 /// Adds the contact force of every touching pair of `list` to `force`
-/// (`+F` on `i`, `−F` on `j`), on this thread.
+/// (`+F` on `i`, `−F` on `j`), on this thread: every `−F` as it comes
+/// (rows ascending), then each row's sum.
 pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
     discs: Discs,
     periodic: Option<&Periodic>,
     force: &mut [DVec2],
-    scratch: &mut Vec<Touching>,
+    s: &mut FlatScratch,
 ) {
     check(list, discs, force);
     let xv = (discs.x, discs.v);
+    let n = list.rows();
+    s.row_sum.clear();
+    s.row_sum.resize(n, DVec2::ZERO);
+    let (touching, row_sum) = (&mut s.touching, &mut s.row_sum[..]);
     specialised!(periodic, discs, |image, radius| {
-        rows(contact, list, xv, radius, image, force, scratch)
-    })
-}
-
-#[inline(always)]
-fn rows<C: ?Sized + ContactLaw>(
-    contact: &C,
-    list: &NeighborList,
-    xv: (&[DVec2], &[DVec2]),
-    radius: impl Radius,
-    image: &impl Fn(DVec2) -> DVec2,
-    force: &mut [DVec2],
-    scratch: &mut Vec<Touching>,
-) {
-    for i in 0..list.rows() {
-        let fi = row_forces(
+        rows_forces(
             contact,
-            i,
-            list.of(i),
+            list,
+            0..n,
             xv,
             radius,
             image,
-            scratch,
+            touching,
+            row_sum,
             |j, fv| {
                 // SAFETY: j is an entry of the list, below rows <= force.len()
                 *unsafe { force.get_unchecked_mut(j) } -= fv
             },
-        );
-        force[i] += fi;
+        )
+    });
+    for (f, sum) in force.iter_mut().zip(row_sum.iter()) {
+        *f += *sum;
     }
 }
 
@@ -276,19 +303,20 @@ fn split<C: ?Sized + ContactLaw>(
         .enumerate()
         .for_each(|(b, (files, sums))| {
             files.iter_mut().for_each(Vec::clear);
-            let mut scratch = Vec::new();
-            for (i, sum) in (b * per..).zip(sums) {
-                *sum = row_forces(
-                    contact,
-                    i,
-                    list.of(i),
-                    xv,
-                    radius,
-                    image,
-                    &mut scratch,
-                    |j, fv| files[j / per].push((j as u32, fv)),
-                );
-            }
+            sums.fill(DVec2::ZERO);
+            let rows = b * per..b * per + sums.len();
+            let mut touching = Vec::new();
+            rows_forces(
+                contact,
+                list,
+                rows,
+                xv,
+                radius,
+                image,
+                &mut touching,
+                sums,
+                |j, fv| files[j / per].push((j as u32, fv)),
+            );
         });
     let (buckets, row_sum) = (&s.buckets, &s.row_sum);
     force.par_chunks_mut(per).enumerate().for_each(|(t, out)| {
