@@ -269,6 +269,16 @@ def test_the_ccdf_verdicts_follow_the_tails(tmp_path, validation_at):
     table = ccdf.ccdf_table(a)
     assert "| P(Δt ≥ 100) | 3.80e-01 ± 2.0e-04 |" in table, table
 
+    # every replica at A clogged: A–B–C is tested on B–C, and says why A is not there
+    points = [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x: 0.9) for h, t in zip(heights, at100)]
+    points[0] = {"params": {"boundaries.1.height": 9.0}, "runs": 5, "clogged": 5, "observers": {}}
+    write_study(tmp_path / "clogged" / ccdf.FIG4B, points)
+    validation_at(tmp_path / "clogged")
+    (claim, number, verdict), *_ = ccdf.ccdf_verdicts(folders.study(ccdf.FIG4B), 0.333)
+    assert claim == "α = 0.333: P(Δt ≥ τ) falls along A–B–C"
+    assert number == "P(Δt ≥ 100) changes B→C -40.3 SE (A: 5/5 clogged, left out)"
+    assert verdict == "reproduced"
+
 
 def test_a_hypothesis_is_on_the_papers_curve_only_with_its_peak_and_its_value_at_10(tmp_path, validation_at):
     from reporting import md_appendix as md

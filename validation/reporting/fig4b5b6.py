@@ -57,43 +57,51 @@ def ccdf_tails(s: Study, tau: int) -> dict[str, tuple[float, float]]:
     }
 
 
+def missing(s: Study, letters: str, t: dict) -> str:
+    """Why the letters without a CCDF have none (every replica clogged, or
+    no egress), for a verdict's number; empty when none is missing."""
+    why = []
+    for l, p in heights_lettered(s):
+        if l in letters and l not in t:
+            why.append(f"{l}: {p['clogged']}/{p['runs']} clogged" if p["clogged"] else f"{l}: no egress")
+    return f" ({'; '.join(why)}, left out)" if why else ""
+
+
 def ccdf_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
+    """The paper's three ranges, each tested on the letters that have a
+    CCDF: at least two along A–B–C, C and one of D–E, two of E–H."""
     t = ccdf_tails(s, 100)
     out = []
-    if not all(k in t for k in "ABCDE"):
-        return [(f"α = {alpha}: the CCDF ranges A–B–C, C–D–E, E–H", "heights missing or without egress", "not testable")]
-    falls = [z_diff(t[a], t[b]) for a, b in (("A", "B"), ("B", "C"))]
-    out.append(
-        (
-            f"α = {alpha}: P(Δt ≥ τ) falls along A–B–C",
-            "P(Δt ≥ 100) changes A→B {:+.1f} SE, B→C {:+.1f} SE".format(*(-z for z in falls)),
-            "reproduced" if all(z > Z_ONE for z in falls) else "not reproduced",
-        )
-    )
-    rise = max(z_diff(t[x], t["C"]) for x in "DE")
-    if alpha == 0.333:
-        out.append(
-            (
-                "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)",
-                f"largest rise from C, at D or E: {rise:+.1f} SE",
-                "reproduced" if rise > Z_ONE else "not reproduced",
-            )
-        )
+    abc = [l for l in "ABC" if l in t]
+    claim = f"α = {alpha}: P(Δt ≥ τ) falls along A–B–C"
+    if len(abc) < 2:
+        out.append((claim, "fewer than two of A, B, C have a CCDF" + missing(s, "ABC", t), "not testable"))
     else:
+        steps = list(zip(abc, abc[1:]))
+        falls = [z_diff(t[a], t[b]) for a, b in steps]
+        number = ", ".join(f"{a}→{b} {-z:+.1f} SE" for (a, b), z in zip(steps, falls))
         out.append(
             (
-                f"α = {alpha}: no such rise after C",
-                f"largest rise from C, at D or E: {rise:+.1f} SE",
-                "reproduced" if rise < Z_ONE else "not reproduced",
+                claim,
+                f"P(Δt ≥ 100) changes {number}" + missing(s, "ABC", t),
+                "reproduced" if all(z > Z_ONE for z in falls) else "not reproduced",
             )
         )
+    de = [x for x in "DE" if x in t]
+    rise_claim = "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)" if alpha == 0.333 else f"α = {alpha}: no such rise after C"
+    if "C" not in t or not de:
+        out.append((rise_claim, "C, or both D and E, have no CCDF" + missing(s, "CDE", t), "not testable"))
+    else:
+        rise = max(z_diff(t[x], t["C"]) for x in de)
+        held = rise > Z_ONE if alpha == 0.333 else rise < Z_ONE
+        out.append((rise_claim, f"largest rise from C, at D or E: {rise:+.1f} SE", "reproduced" if held else "not reproduced"))
     far = [k for k in "EFGH" if k in t]
     spread = max((abs(z_diff(t[a], t[b])) for i, a in enumerate(far) for b in far[i + 1 :]), default=0.0)
     out.append(
         (
             f"α = {alpha}: no clear trend along E–F–G–H",
-            f"largest difference between two of them: {spread:.1f} SE",
-            "reproduced" if spread < Z_MANY else "not reproduced",
+            f"largest difference between two of them: {spread:.1f} SE" + missing(s, "EFGH", t),
+            ("reproduced" if spread < Z_MANY else "not reproduced") if len(far) >= 2 else "not testable",
         )
     )
     return out
