@@ -70,15 +70,6 @@ fn touches(d: DVec2, reach: f64) -> bool {
     r2 < reach * reach && r2 > 0.0
 }
 
-/// The contact force on `i` from `j` of a touching pair, whose centres are
-/// `d` apart, radii sum to `reach`, and relative velocity is `vi − vj`.
-#[inline(always)]
-fn pair_force<C: ?Sized + ContactLaw>(contact: &C, d: DVec2, reach: f64, dv: DVec2) -> DVec2 {
-    let dist = d.length_squared().sqrt();
-    let normal = d / dist;
-    normal * contact.normal_force(reach - dist, reach, dv.dot(normal), 1.0)
-}
-
 /// A touching pair of the list: row `i`, partner `j`.
 #[derive(Clone, Copy, Default)]
 struct Pair {
@@ -86,18 +77,82 @@ struct Pair {
     j: u32,
 }
 
+/// The touching pairs of a run of rows, packed: each pair, and its
+/// separation `(dx, dy)`, which [`normals`] turns into the unit normal,
+/// with the distance in `dist`.
+#[derive(Default)]
+pub(super) struct Packed {
+    pairs: Vec<Pair>,
+    dx: Vec<f64>,
+    dy: Vec<f64>,
+    dist: Vec<f64>,
+}
+
+impl Packed {
+    /// Room for `n` pairs.
+    fn reserve(&mut self, n: usize) {
+        if self.pairs.len() < n {
+            self.pairs.resize(n, Pair::default());
+            self.dx.resize(n, 0.0);
+            self.dy.resize(n, 0.0);
+            self.dist.resize(n, 0.0);
+        }
+    }
+
+    pub(super) fn heap_bytes(&self) -> usize {
+        self.pairs.capacity() * std::mem::size_of::<Pair>()
+            + (self.dx.capacity() + self.dy.capacity() + self.dist.capacity()) * 8
+    }
+}
+
+/// For each separation `(dx, dy)`: its length into `dist`, and the unit
+/// normal `(dx, dy) / dist` in its place. The square root and the division
+/// are a pair's slowest operations; here they run on two or four pairs at
+/// once (SSE2, or AVX where the processor has it), each lane the same
+/// operation as one at a time, so the same bits.
+fn normals(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the processor has AVX
+        unsafe { normals_avx(dx, dy, dist) };
+        return;
+    }
+    normals_here(dx, dy, dist);
+}
+
+#[inline(always)]
+fn normals_here(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
+    for ((x, y), d) in dx.iter_mut().zip(dy.iter_mut()).zip(dist.iter_mut()) {
+        // DVec2::length_squared's order of operations
+        let r = (*x * *x + *y * *y).sqrt();
+        *d = r;
+        *x /= r;
+        *y /= r;
+    }
+}
+
+/// [`normals_here`] compiled for AVX.
+///
+/// # Safety
+/// The processor has AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn normals_avx(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
+    normals_here(dx, dy, dist);
+}
+
 /// The pair forces of the rows `rows`: adds each row's sum to its entry of
 /// `row_sum` (which starts at row `rows.start`), and calls `each(j, F)` for
 /// every touching pair, rows ascending, partners ascending.
 ///
-/// Two passes over the run of rows. First every entry is tested and the
-/// touching ones are packed into `touching` without a branch (about a
-/// third of a list's pairs are inside its skin but apart, and a branch on
-/// them mispredicts). Then the packed pairs' forces are computed in one
-/// loop over the whole run, not row by row: a loop per row would end on a
-/// mispredicted branch at each particle, and each throws away the square
-/// roots and divisions of the pairs the processor had started (1.3× on the
-/// MD hopper; BENCHMARKS.md).
+/// Three passes over the run of rows. First every entry is tested and the
+/// touching ones are packed into `packed`, with their separations, without
+/// a branch (about a third of a list's pairs are inside its skin but
+/// apart, and a branch on them mispredicts). Then the normals of all of
+/// them ([`normals`]), then their forces, in one loop over the whole run,
+/// not row by row: a loop per row would end on a mispredicted branch at
+/// each particle, and each throws away the pairs the processor had started
+/// (1.24× on the MD hopper; BENCHMARKS.md).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn rows_forces<C: ?Sized + ContactLaw>(
@@ -107,15 +162,20 @@ fn rows_forces<C: ?Sized + ContactLaw>(
     (x, v): (&[DVec2], &[DVec2]),
     r: impl Radius,
     image: &impl Fn(DVec2) -> DVec2,
-    touching: &mut Vec<Pair>,
+    packed: &mut Packed,
     row_sum: &mut [DVec2],
     mut each: impl FnMut(usize, DVec2),
 ) {
     let first = rows.start;
     let most = list.entries_of(rows.clone());
-    if touching.len() < most {
-        touching.resize(most, Pair::default());
-    }
+    packed.reserve(most);
+    let Packed {
+        pairs,
+        dx,
+        dy,
+        dist,
+    } = packed;
+    let (pairs, dx, dy) = (&mut pairs[..most], &mut dx[..most], &mut dy[..most]);
     // The accesses below skip their bounds checks (12% of the MD step):
     // every entry of a list is below its number of rows, which `check`
     // asserts is at most the length of the arrays (NeighborList's
@@ -130,21 +190,26 @@ fn rows_forces<C: ?Sized + ContactLaw>(
         for &j in row {
             // SAFETY: j < rows <= x.len() = r.len() (above)
             let (xj, rj) = unsafe { (*x.get_unchecked(j as usize), r.of(j as usize)) };
+            let d = image(xi - xj);
             // SAFETY: m is at most the entries seen before this one, so
-            // m < most <= touching.len()
-            *unsafe { touching.get_unchecked_mut(m) } = Pair { i: i as u32, j };
+            // m < most = the arrays' length
+            unsafe {
+                *pairs.get_unchecked_mut(m) = Pair { i: i as u32, j };
+                *dx.get_unchecked_mut(m) = d.x;
+                *dy.get_unchecked_mut(m) = d.y;
+            }
             // kept when it touches, overwritten by the next entry otherwise
-            m += touches(image(xi - xj), ri + rj) as usize;
+            m += touches(d, ri + rj) as usize;
         }
     }
-    for &Pair { i, j } in &touching[..m] {
+    let (dx, dy, dist) = (&mut dx[..m], &mut dy[..m], &mut dist[..m]);
+    normals(dx, dy, dist);
+    for (((&Pair { i, j }, &nx), &ny), &dist) in pairs[..m].iter().zip(&*dx).zip(&*dy).zip(&*dist) {
         let (i, j) = (i as usize, j as usize);
-        // SAFETY: i, j < rows <= x.len() = v.len() = r.len() (above)
-        let fv = unsafe {
-            let (xi, vi, ri) = (*x.get_unchecked(i), *v.get_unchecked(i), r.of(i));
-            let (xj, vj, rj) = (*x.get_unchecked(j), *v.get_unchecked(j), r.of(j));
-            pair_force(contact, image(xi - xj), ri + rj, vi - vj)
-        };
+        let normal = DVec2::new(nx, ny);
+        // SAFETY: i, j < rows <= v.len() = r.len() (above)
+        let (dv, reach) = unsafe { (*v.get_unchecked(i) - *v.get_unchecked(j), r.of(i) + r.of(j)) };
+        let fv = normal * contact.normal_force(reach - dist, reach, dv.dot(normal), 1.0);
         row_sum[i - first] += fv;
         each(j, fv);
     }
@@ -183,14 +248,13 @@ macro_rules! specialised {
 /// Working arrays of [`add_pair_forces`], kept between steps.
 #[derive(Default)]
 pub(super) struct FlatScratch {
-    touching: Vec<Pair>,
+    touching: Packed,
     row_sum: Vec<DVec2>,
 }
 
 impl FlatScratch {
     pub(super) fn heap_bytes(&self) -> usize {
-        self.touching.capacity() * std::mem::size_of::<Pair>()
-            + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
+        self.touching.heap_bytes() + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
     }
 }
 
@@ -240,6 +304,8 @@ pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
 pub(super) struct SplitScratch {
     buckets: Vec<Vec<(u32, DVec2)>>,
     row_sum: Vec<DVec2>,
+    /// Each block of rows' touching pairs.
+    packed: Vec<Packed>,
 }
 
 impl SplitScratch {
@@ -251,6 +317,7 @@ impl SplitScratch {
             .sum::<usize>()
             + self.buckets.capacity() * std::mem::size_of::<Vec<(u32, DVec2)>>()
             + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
+            + self.packed.iter().map(Packed::heap_bytes).sum::<usize>()
     }
 }
 
@@ -297,15 +364,16 @@ fn split<C: ?Sized + ContactLaw>(
     let blocks = n.div_ceil(per);
     s.buckets.resize_with(blocks * blocks, Vec::new);
     s.row_sum.resize(n, DVec2::ZERO);
+    s.packed.resize_with(blocks, Packed::default);
     s.buckets
         .par_chunks_mut(blocks.max(1))
         .zip(s.row_sum.par_chunks_mut(per))
+        .zip(s.packed.par_iter_mut())
         .enumerate()
-        .for_each(|(b, (files, sums))| {
+        .for_each(|(b, ((files, sums), packed))| {
             files.iter_mut().for_each(Vec::clear);
             sums.fill(DVec2::ZERO);
             let rows = b * per..b * per + sums.len();
-            let mut touching = Vec::new();
             rows_forces(
                 contact,
                 list,
@@ -313,7 +381,7 @@ fn split<C: ?Sized + ContactLaw>(
                 xv,
                 radius,
                 image,
-                &mut touching,
+                packed,
                 sums,
                 |j, fv| files[j / per].push((j as u32, fv)),
             );
@@ -332,4 +400,58 @@ fn split<C: ?Sized + ContactLaw>(
         }
         finish(first, out);
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Separations of every size a contact has, and some it never has.
+    fn separations() -> (Vec<f64>, Vec<f64>) {
+        let scales = [1.0, 0.3, 1e-3, 1e-9, 7.5];
+        (0..1001)
+            .map(|k| {
+                let s = scales[k % scales.len()];
+                let a = ((k * 7919) % 1009) as f64 / 1009.0 - 0.5;
+                let b = ((k * 104_729) % 1013) as f64 / 1013.0 - 0.5;
+                (a * s, b * s)
+            })
+            .unzip()
+    }
+
+    #[test]
+    fn the_normals_are_those_of_one_pair_at_a_time_bit_for_bit() {
+        let (mut dx, mut dy) = separations();
+        let (x0, y0) = (dx.clone(), dy.clone());
+        let mut dist = vec![0.0; dx.len()];
+        normals(&mut dx, &mut dy, &mut dist);
+        for k in 0..dx.len() {
+            let d = DVec2::new(x0[k], y0[k]);
+            let r = d.length_squared().sqrt();
+            let n = d / r;
+            assert_eq!(
+                (dist[k].to_bits(), dx[k].to_bits(), dy[k].to_bits()),
+                (r.to_bits(), n.x.to_bits(), n.y.to_bits()),
+                "separation {d}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_avx_normals_are_the_plain_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            let (mut ax, mut ay) = separations();
+            let (mut bx, mut by) = (ax.clone(), ay.clone());
+            let (mut ad, mut bd) = (vec![0.0; ax.len()], vec![0.0; ax.len()]);
+            // SAFETY: the processor has AVX
+            unsafe { normals_avx(&mut ax, &mut ay, &mut ad) };
+            normals_here(&mut bx, &mut by, &mut bd);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                (bits(&ax), bits(&ay), bits(&ad)),
+                (bits(&bx), bits(&by), bits(&bd))
+            );
+        }
+    }
 }
