@@ -4,10 +4,9 @@ strengths, with clogged and over-dispersed points shown apart."""
 from __future__ import annotations
 
 import math
-import re
 
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
-from .folders import Study, claim_rows, folder, pending, study
+from .folders import Study, claim_rows, pending, study
 from .stats import DISPERSED, Z_MANY, Z_ONE, dispersed_line, dispersed_list, fmt, line, mark, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
@@ -153,11 +152,9 @@ def clog_effect(curves: list[Curve]) -> str:
 def clog_window(s: Study, curves: list[Curve]) -> str:
     """The clog rule's stretch of cycles in each α's own time: the discs
     that leave the hopper without an obstacle in that many cycles."""
-    scenario = folder(s.name) / "scenario.toml"
-    m = re.search(r"^clog_time = (\S+)$", scenario.read_text(), re.M) if scenario.is_file() else None
-    if m is None:
+    window = s.clog_time()
+    if window is None:
         return f"`{s.name}/scenario.toml` names no clog time."
-    window = float(m.group(1))
     rows = [
         f"| α | `J_o` (discs per cycle) | cycles per disc out | {window:,.0f} cycles, in discs out |",
         "|---|---|---|---|",

@@ -45,7 +45,13 @@ def ccdf_table(s: Study) -> str:
     rows.append(f"| P(\\|n_hit\\| ≥ {NU}) | " + " | ".join(cells) + " |")
     clogged = ", ".join(f"{l}: {p['clogged']}/{p['runs']}" for l, p in heights_lettered(s) if p["clogged"])
     events = sum(p.get("observers", {}).get("EgressIntervals", {}).get("events", 0) for p in s.summary["points"])
-    note = f"{events} egress events in all. " + (f"Replicas that clogged (left out): {clogged}." if clogged else "No replica clogged.")
+    if s.clog_time() == math.inf:
+        rule = "The clog rule is off in these runs (`clog_time = inf`): the long intervals of a clog are part of a replica's distribution."
+    elif clogged:
+        rule = f"Replicas that clogged (left out): {clogged}."
+    else:
+        rule = "No replica clogged."
+    note = f"{events} egress events in all. {rule}"
     return "\n".join(rows) + "\n\n" + note
 
 

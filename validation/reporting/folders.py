@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,6 +31,13 @@ class Study:
     @property
     def date(self) -> str:
         return self.run["provenance"]["finished"][:10]
+
+    def clog_time(self) -> float | None:
+        """The clog rule's stretch (`run.clog_time` of the folder's
+        scenario.toml), or None where it names none."""
+        scenario = folder(self.name) / "scenario.toml"
+        m = re.search(r"^clog_time = (\S+)$", scenario.read_text(), re.M) if scenario.is_file() else None
+        return None if m is None else float(m.group(1))
 
     def provenance(self) -> str:
         replicas = sum(len(p["replicas"]) for p in self.summary["points"])
