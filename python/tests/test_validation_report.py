@@ -246,13 +246,13 @@ def test_the_ccdf_verdicts_follow_the_tails(tmp_path, validation_at):
     at10 = [0.02, 0.01, 0.0098, 0.03, 0.06, 0.1, 0.157, 0.15]
     write_study(
         tmp_path / ccdf.FIG4B,
-        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x, n=n: n if x >= 10 else 0.9) for h, t, n in zip(heights, at100, at10)],
+        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 2 * t, lambda x, n=n: n if x >= 10 else 0.9) for h, t, n in zip(heights, at100, at10)],
     )
     # α = 0.439: the same fall to C, no rise after it; hit tails spread by 2
     flat = [0.38, 0.013, 0.0016, 0.0016, 0.0017, 0.0016, 0.0016, 0.0017]
     write_study(
         tmp_path / ccdf.FIG5B,
-        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x, k=k: (0.05 + 0.01 * k) if x >= 10 else 0.9) for k, (h, t) in enumerate(zip(heights, flat))],
+        [ccdf_point(h, lambda x, t=t: t if x >= 100 else 2 * t, lambda x, k=k: (0.05 + 0.01 * k) if x >= 10 else 0.9) for k, (h, t) in enumerate(zip(heights, flat))],
     )
     validation_at(tmp_path)
     a, b = folders.study(ccdf.FIG4B), folders.study(ccdf.FIG5B)
@@ -263,20 +263,29 @@ def test_the_ccdf_verdicts_follow_the_tails(tmp_path, validation_at):
         "α = 0.333: no clear trend along E–F–G–H": "reproduced",
     }
     v439 = {c: v for c, _, v in ccdf.ccdf_verdicts(b, 0.439)}
-    assert v439["α = 0.439: no such rise after C"] == "reproduced"
+    assert v439["α = 0.439: no such rise after C; P(Δt ≥ τ) falls to a steady value"] == "reproduced"
+
+    # a tail that rises after C at τ = 100 but not at τ = 50: the verdict says where it holds
+    crossing = [0.38, 0.013, 0.0016, 0.0039, 0.0035, 0.0034, 0.0034, 0.0035]
+    points = [ccdf_point(h, lambda x, t=t, k=k: t if x >= 100 else 0.9 - 0.1 * min(k, 3), lambda x: 0.9) for k, (h, t) in enumerate(zip(heights, crossing))]
+    write_study(tmp_path / "crossing" / ccdf.FIG5B, points)
+    validation_at(tmp_path / "crossing")
+    rise = ccdf.ccdf_verdicts(folders.study(ccdf.FIG5B), 0.439)[1]
+    assert rise[2] == "reproduced at τ = 50 only", rise
+    validation_at(tmp_path)
     assert ccdf.hit_verdict(a, b)[2] == "reproduced"
     assert ccdf.hit_verdict(b, a)[2] == "not reproduced"
     table = ccdf.ccdf_table(a)
     assert "| P(Δt ≥ 100) | 3.80e-01 ± 2.0e-04 |" in table, table
 
     # every replica at A clogged: A–B–C is tested on B–C, and says why A is not there
-    points = [ccdf_point(h, lambda x, t=t: t if x >= 100 else 0.5, lambda x: 0.9) for h, t in zip(heights, at100)]
+    points = [ccdf_point(h, lambda x, t=t: t if x >= 100 else 2 * t, lambda x: 0.9) for h, t in zip(heights, at100)]
     points[0] = {"params": {"boundaries.1.height": 9.0}, "runs": 5, "clogged": 5, "observers": {}}
     write_study(tmp_path / "clogged" / ccdf.FIG4B, points)
     validation_at(tmp_path / "clogged")
     (claim, number, verdict), *_ = ccdf.ccdf_verdicts(folders.study(ccdf.FIG4B), 0.333)
     assert claim == "α = 0.333: P(Δt ≥ τ) falls along A–B–C"
-    assert number == "P(Δt ≥ 100) changes B→C -40.3 SE (A: 5/5 clogged, left out)"
+    assert number == "τ = 50: B→C -80.6 SE; τ = 100: B→C -40.3 SE (A: 5/5 clogged, left out)"
     assert verdict == "reproduced"
 
 

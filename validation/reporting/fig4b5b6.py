@@ -74,39 +74,54 @@ def missing(s: Study, letters: str, t: dict) -> str:
 
 
 def ccdf_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
-    """The paper's three ranges, each tested on the letters that have a
-    CCDF: at least two along A–B–C, C and one of D–E, two of E–H."""
-    t = ccdf_tails(s, 100)
+    """The paper's three ranges, each tested on the tails at every τ of
+    TAUS (the paper does not say where its curves were read) and on the
+    letters that have a CCDF: at least two along A–B–C, C and one of D–E,
+    two of E–H. Where the τ disagree the verdict says at which it holds."""
+    per_tau = [range_verdicts(s, alpha, tau) for tau in TAUS]
+    out = []
+    for k, (claim, _, _) in enumerate(per_tau[0]):
+        numbers = "; ".join(f"τ = {tau}: {v[k][1]}" for tau, v in zip(TAUS, per_tau))
+        verdicts = [v[k][2] for v in per_tau]
+        if len(set(verdicts)) == 1:
+            verdict = verdicts[0]
+        else:
+            held = [str(t) for t, v in zip(TAUS, verdicts) if v == "reproduced"]
+            verdict = f"reproduced at τ = {', '.join(held)} only" if held else " / ".join(verdicts)
+        out.append((claim, numbers + missing(s, "ABCDEFGH", ccdf_tails(s, TAUS[0])), verdict))
+    return out
+
+
+def range_verdicts(s: Study, alpha: float, tau: int) -> list[tuple[str, str, str]]:
+    t = ccdf_tails(s, tau)
     out = []
     abc = [l for l in "ABC" if l in t]
     claim = f"α = {alpha}: P(Δt ≥ τ) falls along A–B–C"
     if len(abc) < 2:
-        out.append((claim, "fewer than two of A, B, C have a CCDF" + missing(s, "ABC", t), "not testable"))
+        out.append((claim, "fewer than two of A, B, C have a CCDF", "not testable"))
     else:
         steps = list(zip(abc, abc[1:]))
         falls = [z_diff(t[a], t[b]) for a, b in steps]
         number = ", ".join(f"{a}→{b} {-z:+.1f} SE" for (a, b), z in zip(steps, falls))
-        out.append(
-            (
-                claim,
-                f"P(Δt ≥ 100) changes {number}" + missing(s, "ABC", t),
-                "reproduced" if all(z > Z_ONE for z in falls) else "not reproduced",
-            )
-        )
+        out.append((claim, number, "reproduced" if all(z > Z_ONE for z in falls) else "not reproduced"))
     de = [x for x in "DE" if x in t]
-    rise_claim = "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)" if alpha == 0.333 else f"α = {alpha}: no such rise after C"
+    rise_claim = (
+        "α = 0.333: P(Δt ≥ τ) rises along C–D–E (clogging)"
+        if alpha == 0.333
+        else f"α = {alpha}: no such rise after C; P(Δt ≥ τ) falls to a steady value"
+    )
     if "C" not in t or not de:
-        out.append((rise_claim, "C, or both D and E, have no CCDF" + missing(s, "CDE", t), "not testable"))
+        out.append((rise_claim, "C, or both D and E, have no CCDF", "not testable"))
     else:
         rise = max(z_diff(t[x], t["C"]) for x in de)
         held = rise > Z_ONE if alpha == 0.333 else rise < Z_ONE
-        out.append((rise_claim, f"largest rise from C, at D or E: {rise:+.1f} SE", "reproduced" if held else "not reproduced"))
+        out.append((rise_claim, f"largest rise from C, at D or E, {rise:+.1f} SE", "reproduced" if held else "not reproduced"))
     far = [k for k in "EFGH" if k in t]
     spread = max((abs(z_diff(t[a], t[b])) for i, a in enumerate(far) for b in far[i + 1 :]), default=0.0)
     out.append(
         (
             f"α = {alpha}: no clear trend along E–F–G–H",
-            f"largest difference between two of them: {spread:.1f} SE" + missing(s, "EFGH", t),
+            f"largest difference of two, {spread:.1f} SE",
             ("reproduced" if spread < Z_MANY else "not reproduced") if len(far) >= 2 else "not testable",
         )
     )
