@@ -317,6 +317,7 @@ def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
                 "| the MD curve | not run yet | — | `d/` |",
                 "| (external check) the pressure | 4.93 ± 0.01 | differs by +0.1% | `e/` |",
                 "| the snapshot | drawn | not testable from the paper's text | `f/` |",
+                "| the tail falls | τ = 50: -3 SE; τ = 100: -1 SE | reproduced at τ = 50 only | `g/` |",
             ]
 
     monkeypatch.setattr(document, "PARTS", [Part])
@@ -324,6 +325,7 @@ def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
     assert listed == [
         "- the fraction is under 1%: **not reproduced** (1.6% ± 0.1%; `b/`)",
         "- the peak is above 1: **the peak is reproduced, above 1 is not** (1.01 ± 0.01; `c/`)",
+        "- the tail falls: **reproduced at τ = 50 only** (τ = 50: -3 SE; τ = 100: -1 SE; `g/`)",
     ]
     monkeypatch.setattr(document, "PARTS", [])
     assert document.block_differences() == "Every claim tested so far is reproduced."

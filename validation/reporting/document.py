@@ -27,7 +27,8 @@ def block_claims() -> str:
 
 
 # Verdicts that need no explaining in "Where we differ from the paper".
-AGREEING = ("reproduced", "agrees", "—", "not testable")
+# (whole verdicts: "reproduced at τ = 50 only" is a difference)
+AGREEING = ("reproduced", "agrees", "—")
 
 
 def block_differences() -> str:
@@ -38,7 +39,8 @@ def block_differences() -> str:
     for part in PARTS:
         for row in part.claims():
             claim, number, verdict, where = row.strip("| ").split(" | ")
-            if not verdict.startswith(AGREEING) and not claim.startswith("(external check)"):
+            agrees = verdict in AGREEING or verdict.startswith("not testable")
+            if not agrees and not claim.startswith("(external check)"):
                 items.append(f"- {claim}: **{verdict}** ({number}; {where})")
     return "\n".join(items) if items else "Every claim tested so far is reproduced."
 
