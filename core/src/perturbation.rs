@@ -2,6 +2,7 @@
 
 use std::fmt::Debug;
 
+use crate::dynamics::ModelInfo;
 use crate::error::{FieldError, Result};
 use crate::recycler::Recycler;
 use crate::rng::SimRng;
@@ -37,6 +38,12 @@ use crate::world::World;
 pub trait Perturbation: Debug + Send + Sync + dyn_clone::DynClone {
     /// Checks the fields; the error names the field.
     fn validate(&self) -> Result<(), FieldError> {
+        Ok(())
+    }
+    /// Checks that this perturbation can act on the states of `model`
+    /// (hard discs without velocities, or soft discs with them:
+    /// [`ModelInfo::inertial`]); the error names the field. Default: any.
+    fn validate_for(&self, _model: &ModelInfo) -> Result<(), FieldError> {
         Ok(())
     }
     /// Perturbs the clogged world.

@@ -1,15 +1,16 @@
 //! Kicking a clogged MD system: an upward velocity near the orifice.
 
 use discflow_core::{
-    DVec2, FieldError, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler, Result,
-    SimRng, World, inventory,
+    DVec2, FieldError, ModelInfo, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler,
+    Result, SimRng, World, inventory,
 };
 use serde::{Deserialize, Serialize};
 
 /// Breaks a molecular-dynamics clog by adding `speed` upwards to the
 /// velocity of every disc within `radius` of `centre` (the hopper's
 /// orifice is at the origin), which lifts the arch off the orifice; the
-/// discs fall back under gravity. Draws no random numbers.
+/// discs fall back under gravity. Draws no random numbers. MD only: a
+/// Monte Carlo scenario with a `Kick` is refused (it has `Shake`).
 ///
 /// ```toml
 /// [unclog]
@@ -35,6 +36,16 @@ impl Perturbation for Kick {
         discflow_core::error::positive("radius", self.radius)?;
         if !self.centre.iter().all(|c| c.is_finite()) {
             return Err(FieldError::new("centre", "expected two finite numbers"));
+        }
+        Ok(())
+    }
+
+    fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
+        if !model.inertial {
+            return Err(FieldError::new(
+                "type",
+                "expected an MD model for Kick (it adds velocities, which Monte Carlo discs do not have); perturb a Monte Carlo state with type = \"Shake\"",
+            ));
         }
         Ok(())
     }

@@ -1,8 +1,8 @@
 //! Shaking a clogged Monte Carlo system: undriven moves near the orifice.
 
 use discflow_core::{
-    DVec2, FieldError, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler, Result,
-    SimRng, World, inventory, rng,
+    DVec2, FieldError, ModelInfo, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler,
+    Result, SimRng, World, inventory, rng,
 };
 use serde::{Deserialize, Serialize};
 
@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 /// trial moves `(σ ξ1, σ ξ2)` (no downward drive), each accepted when the
 /// disc overlaps nothing and stays on this side of the exit, for the
 /// discs within `radius` of `centre` (the hopper's orifice is at the
-/// origin; default: every disc). Hard discs only: a soft-disc (MD) state
-/// is perturbed with `Kick`.
+/// origin; default: every disc). Hard discs only: an MD scenario with a
+/// `Shake` is refused (its state is perturbed with `Kick`).
 ///
 /// ```toml
 /// [unclog]
@@ -55,6 +55,16 @@ impl Perturbation for Shake {
         }
         if !self.centre.iter().all(|c| c.is_finite()) {
             return Err(FieldError::new("centre", "expected two finite numbers"));
+        }
+        Ok(())
+    }
+
+    fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
+        if model.inertial {
+            return Err(FieldError::new(
+                "type",
+                "expected a Monte Carlo model for Shake (it moves hard discs that must not overlap); perturb an MD state with type = \"Kick\"",
+            ));
         }
         Ok(())
     }

@@ -5,7 +5,7 @@ use discflow_core::outputs::{Axis, FigureSpec, Plot, TableSpec};
 use discflow_core::{Error, Event, Observer, PluginInfo, PluginKind, Result, World, inventory};
 use serde::{Deserialize, Serialize};
 
-use crate::histogram::{Ccdf, CcdfBand, Histogram};
+use crate::histogram::{Ccdf, CcdfBand, Histogram, Pooled};
 
 /// The time lapse `Δt` between consecutive egress events, in steps (cycles
 /// in Monte Carlo, time steps in MD), and its complementary distribution
@@ -39,7 +39,8 @@ pub struct EgressIntervalsResult {
     pub events: u64,
     /// Steps in which more than one particle left.
     pub multi_egress_events: u64,
-    /// Counts of each `Δt`.
+    /// Counts of each `Δt` ([thinned](Histogram::thinned): from 100 up, of
+    /// log bins).
     pub histogram: Histogram,
     /// `P(Δt >= tau)`: `x` is tau.
     pub ccdf: Ccdf,
@@ -49,18 +50,23 @@ pub struct EgressIntervalsResult {
     pub band: CcdfBand,
 }
 
+impl EgressIntervalsResult {
+    fn new(events: u64, multi_egress_events: u64, pooled: Pooled) -> Self {
+        EgressIntervalsResult {
+            events,
+            multi_egress_events,
+            histogram: pooled.histogram,
+            ccdf: pooled.ccdf,
+            band: pooled.band,
+        }
+    }
+}
+
 impl EgressIntervals {
     /// What was measured so far.
     pub fn result(&self) -> EgressIntervalsResult {
-        let histogram = Histogram::from_samples(&self.intervals);
-        let ccdf = histogram.ccdf();
-        EgressIntervalsResult {
-            events: self.events,
-            multi_egress_events: self.multi,
-            band: CcdfBand::line(&ccdf),
-            ccdf,
-            histogram,
-        }
+        let pooled = Pooled::of(&[&Histogram::from_samples(&self.intervals)]);
+        EgressIntervalsResult::new(self.events, self.multi, pooled)
     }
 }
 
@@ -149,15 +155,11 @@ impl Observer for EgressIntervals {
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
         let parsed: Vec<EgressIntervalsResult> = discflow_core::observer::results_of(results);
         let each: Vec<&Histogram> = parsed.iter().map(|r| &r.histogram).collect();
-        let histogram = Histogram::merge(each.iter().copied());
-        let ccdf = histogram.ccdf();
-        serde_json::to_value(EgressIntervalsResult {
-            events: parsed.iter().map(|r| r.events).sum(),
-            multi_egress_events: parsed.iter().map(|r| r.multi_egress_events).sum(),
-            band: CcdfBand::across(&ccdf, &each),
-            ccdf,
-            histogram,
-        })
+        serde_json::to_value(EgressIntervalsResult::new(
+            parsed.iter().map(|r| r.events).sum(),
+            parsed.iter().map(|r| r.multi_egress_events).sum(),
+            Pooled::of(&each),
+        ))
         .ok()
     }
 }

@@ -2,6 +2,11 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Values below this are kept one by one by [`Histogram::thinned`].
+pub const EXACT_BELOW: u64 = 100;
+/// Log bins per decade of [`Histogram::thinned`] from [`EXACT_BELOW`] up.
+pub const BINS_PER_DECADE: f64 = 100.0;
+
 /// Counts of non-negative integer values, stored sparsely (only values seen),
 /// in increasing order of value.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -59,7 +64,67 @@ impl CcdfBand {
     }
 }
 
+/// A point's distribution over its replicas, as its summary holds it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Pooled {
+    /// The sum of the replicas' histograms, [thinned](Histogram::thinned).
+    pub histogram: Histogram,
+    /// Its `P(X >= x)`, exact at each of its values.
+    pub ccdf: Ccdf,
+    /// The band from the replicas' spread (one replica: the line).
+    pub band: CcdfBand,
+}
+
+impl Pooled {
+    /// Pools the replicas' histograms (thinned or not: the result is the
+    /// same).
+    pub fn of(replicas: &[&Histogram]) -> Self {
+        let histogram = Histogram::merge(replicas.iter().copied()).thinned();
+        let ccdf = histogram.ccdf();
+        let band = CcdfBand::across(&ccdf, replicas);
+        Pooled {
+            histogram,
+            ccdf,
+            band,
+        }
+    }
+}
+
 impl Histogram {
+    /// The same counts with the values from [`EXACT_BELOW`] up gathered
+    /// into log bins of fixed edges ([`BINS_PER_DECADE`] a decade), each
+    /// bin named by the smallest value seen in it. A long tail, such as a
+    /// standing arch's `|n_hit|` reaching 10⁵ with one distinct value
+    /// each, then takes a few hundred entries instead of one per value.
+    ///
+    /// Nothing the CCDFs need is lost: `P(X >= v)` at every kept value `v`
+    /// is the exact one, and thinning commutes with [`Histogram::merge`]
+    /// (the edges are the same for every histogram), so thinned replicas
+    /// pool to the thinned pool of the full ones, and a replica's
+    /// `P_r(X >= v)` at a pooled value is exact too.
+    pub fn thinned(&self) -> Histogram {
+        fn bin(v: u64) -> u64 {
+            if v < EXACT_BELOW {
+                v
+            } else {
+                EXACT_BELOW + (BINS_PER_DECADE * (v as f64).log10()) as u64
+            }
+        }
+        let mut out = Histogram::default();
+        let mut last_bin = None;
+        for (&v, &c) in self.value.iter().zip(&self.count) {
+            match out.count.last_mut() {
+                Some(total) if last_bin == Some(bin(v)) => *total += c,
+                _ => {
+                    out.value.push(v);
+                    out.count.push(c);
+                    last_bin = Some(bin(v));
+                }
+            }
+        }
+        out
+    }
+
     /// `P(X >= x)` at each `x` of `at` (increasing); 0 everywhere for an
     /// empty histogram.
     pub fn ccdf_at(&self, at: &[u64]) -> Vec<f64> {
@@ -196,5 +261,45 @@ mod tests {
         assert_eq!(band.lower[1], 0.0);
         assert!((band.upper[1] - (0.25 + 1.96 * 0.25)).abs() < 1e-15);
         assert_eq!(CcdfBand::line(&pooled).upper, pooled.p);
+        assert_eq!(Pooled::of(&[&a]).band, CcdfBand::line(&a.ccdf()));
+    }
+
+    #[test]
+    fn thinning_keeps_the_ccdf_at_the_values_it_keeps() {
+        // a long tail, one sample of each value up to 10^5 (as a standing
+        // arch gives), over small values seen often
+        let mut dense = vec![1000u64; EXACT_BELOW as usize];
+        dense.resize(100_001, 1);
+        let full = Histogram::from_dense(&dense);
+        let thin = full.thinned();
+        assert_eq!(thin.total(), full.total());
+        assert_eq!(
+            &thin.value[..EXACT_BELOW as usize],
+            &full.value[..EXACT_BELOW as usize]
+        );
+        // 3 decades from 100 to 10^5, 100 bins each, and 10^5 itself
+        assert_eq!(thin.value.len(), EXACT_BELOW as usize + 301);
+        assert_eq!(full.ccdf_at(&thin.value), thin.ccdf().p);
+        assert_eq!(thin.ccdf_at(&thin.value), thin.ccdf().p);
+        // bins are 2.3% wide at every scale (near 100, up to one integer more)
+        for w in thin.value[EXACT_BELOW as usize..].windows(2) {
+            let ratio = w[1] as f64 / w[0] as f64;
+            assert!(ratio > 1.0 && ratio <= 1.03, "{w:?}");
+        }
+    }
+
+    #[test]
+    fn thinning_commutes_with_merging() {
+        let a = Histogram::from_samples(&[3, 150, 151, 152, 9_000, 9_001, 70_000]);
+        let b = Histogram::from_samples(&[149, 153, 9_002, 9_200, 70_001]);
+        let full = Pooled::of(&[&a, &b]);
+        let thin = Pooled::of(&[&a.thinned(), &b.thinned()]);
+        assert_eq!(full, thin);
+        // edges at 10^2.17 = 147.9, 10^2.18 = 151.4, ..., 10^3.96 = 9120
+        assert_eq!(
+            full.histogram.value,
+            vec![3, 149, 152, 9_000, 9_200, 70_000]
+        );
+        assert_eq!(full.histogram.count, vec![1, 3, 2, 3, 1, 2]);
     }
 }

@@ -9,7 +9,7 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use crate::egress_intervals::to_json;
-use crate::histogram::{Ccdf, CcdfBand, Histogram};
+use crate::histogram::{Ccdf, CcdfBand, Histogram, Pooled};
 
 /// `|n_hit|` of every particle whose centre is below `below` (default: the
 /// centre height of the first obstacle — the first boundary that is not the
@@ -44,7 +44,8 @@ pub struct HitStatisticsResult {
     pub below: Option<f64>,
     /// Particle samples taken (particles below × steps).
     pub samples: u64,
-    /// Counts of each `|n_hit|`.
+    /// Counts of each `|n_hit|` ([thinned](Histogram::thinned): from 100
+    /// up, of log bins).
     pub histogram: Histogram,
     /// `P(|n_hit| >= nu)`: `x` is nu.
     pub ccdf: Ccdf,
@@ -52,6 +53,18 @@ pub struct HitStatisticsResult {
     /// line itself).
     #[serde(default)]
     pub band: CcdfBand,
+}
+
+impl HitStatisticsResult {
+    fn new(below: Option<f64>, pooled: Pooled) -> Self {
+        HitStatisticsResult {
+            below,
+            samples: pooled.histogram.total(),
+            histogram: pooled.histogram,
+            ccdf: pooled.ccdf,
+            band: pooled.band,
+        }
+    }
 }
 
 #[typetag::serde]
@@ -103,18 +116,8 @@ impl Observer for HitStatistics {
     }
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
-        let histogram = Histogram::from_dense(&self.dense);
-        let ccdf = histogram.ccdf();
-        to_json(
-            HitStatisticsResult {
-                below: self.threshold,
-                samples: histogram.total(),
-                band: CcdfBand::line(&ccdf),
-                ccdf,
-                histogram,
-            },
-            plan,
-        )
+        let pooled = Pooled::of(&[&Histogram::from_dense(&self.dense)]);
+        to_json(HitStatisticsResult::new(self.threshold, pooled), plan)
     }
 
     fn figures(&self) -> Vec<FigureSpec> {
@@ -147,16 +150,8 @@ impl Observer for HitStatistics {
     fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
         let parsed: Vec<HitStatisticsResult> = discflow_core::observer::results_of(results);
         let each: Vec<&Histogram> = parsed.iter().map(|r| &r.histogram).collect();
-        let histogram = Histogram::merge(each.iter().copied());
-        let ccdf = histogram.ccdf();
-        serde_json::to_value(HitStatisticsResult {
-            below: parsed.first().and_then(|r| r.below),
-            samples: histogram.total(),
-            band: CcdfBand::across(&ccdf, &each),
-            ccdf,
-            histogram,
-        })
-        .ok()
+        let below = parsed.first().and_then(|r| r.below);
+        serde_json::to_value(HitStatisticsResult::new(below, Pooled::of(&each))).ok()
     }
 }
 

@@ -43,7 +43,7 @@ pub use egress_intervals::{EgressIntervals, EgressIntervalsResult};
 pub use field_difference::FieldDifference;
 pub use fields::{Fields, FieldsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
-pub use histogram::{Ccdf, CcdfBand, Histogram};
+pub use histogram::{Ccdf, CcdfBand, Histogram, Pooled};
 pub use hit_statistics::{HitStatistics, HitStatisticsResult};
 pub use pressure::{Pressure, PressureResult};
 pub use trajectory::{Trajectory, TrajectoryResult};

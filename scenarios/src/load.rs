@@ -516,6 +516,7 @@ fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
         }
         u.perturbation
             .validate()
+            .and_then(|()| u.perturbation.validate_for(&s.model.info()))
             .map_err(|e| e.within("unclog.perturbation"))?;
     }
     if s.run.replicas == 0 {
