@@ -318,6 +318,9 @@ def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
                 "| (external check) the pressure | 4.93 ± 0.01 | differs by +0.1% | `e/` |",
                 "| the snapshot | drawn | not testable from the paper's text | `f/` |",
                 "| the tail falls | τ = 50: -3 SE; τ = 100: -1 SE | reproduced at τ = 50 only | `g/` |",
+                "| (our check) J_o does not depend on dt | +0.3 SE | holds | `h/` |",
+                "| (our check) J_o does not depend on dt | +4.1 SE | does not hold | `i/` |",
+                "| (hypothesis) H is measured to the edge | 8.6 to the edge | rejected | `j/` |",
             ]
 
     monkeypatch.setattr(document, "PARTS", [Part])
@@ -326,6 +329,7 @@ def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
         "- the fraction is under 1%: **not reproduced** (1.6% ± 0.1%; `b/`)",
         "- the peak is above 1: **the peak is reproduced, above 1 is not** (1.01 ± 0.01; `c/`)",
         "- the tail falls: **reproduced at τ = 50 only** (τ = 50: -3 SE; τ = 100: -1 SE; `g/`)",
+        "- (our check) J_o does not depend on dt: **does not hold** (+4.1 SE; `i/`)",
     ]
     monkeypatch.setattr(document, "PARTS", [])
     assert document.block_differences() == "Every claim tested so far is reproduced."

@@ -28,19 +28,23 @@ def block_claims() -> str:
 
 # Verdicts that need no explaining in "Where we differ from the paper".
 # (whole verdicts: "reproduced at τ = 50 only" is a difference)
-AGREEING = ("reproduced", "agrees", "—")
+AGREEING = ("reproduced", "agrees", "holds", "—")
+# Rows that are not the paper's claims: the engine's external checks have
+# their own section, and a hypothesis is an explanation, not a claim.
+NOT_CLAIMS = ("(external check)", "(hypothesis)")
 
 
 def block_differences() -> str:
     """The paper's claims whose verdict is not an agreement, for the section
     that explains them, so that it cannot leave one out. (The external
-    checks of the engine have their own section.)"""
+    checks of the engine have their own section; our own checks are
+    listed when they fail, the hypotheses never.)"""
     items = []
     for part in PARTS:
         for row in part.claims():
             claim, number, verdict, where = row.strip("| ").split(" | ")
             agrees = verdict in AGREEING or verdict.startswith("not testable")
-            if not agrees and not claim.startswith("(external check)"):
+            if not agrees and not claim.startswith(NOT_CLAIMS):
                 items.append(f"- {claim}: **{verdict}** ({number}; {where})")
     return "\n".join(items) if items else "Every claim tested so far is reproduced."
 
