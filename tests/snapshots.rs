@@ -102,6 +102,22 @@ fn md_bytes_do_not_depend_on_the_verlet_skin() {
 }
 
 #[test]
+fn md_bytes_do_not_depend_on_the_verlet_skin_with_a_room_check() {
+    // TopWindow reinjects only where the disc overlaps nothing: its check
+    // must see where the discs are, not where the list last saw them
+    let top = "reinjection={type=\"TopWindow\", width=6.0}";
+    let wide = md_points(&[top, "model.skin=0.7"], 2);
+    let narrow = md_points(&[top, "model.skin=0.1"], 2);
+    assert_eq!(wide["params"]["model.skin"], 0.7);
+    assert!(
+        wide["replicas"][0]["egress"].as_u64() > Some(10),
+        "discs left and were reinjected: {wide}"
+    );
+    same_results(&wide, &narrow);
+    same_results(&wide, &md_points(&[top], 2));
+}
+
+#[test]
 fn md_bytes_do_not_depend_on_splitting_a_replica_over_threads() {
     // parallel_from = 0: every replica's step is split over the pool's
     // threads (about 64 tasks of 64 discs here) when it has more than one

@@ -210,7 +210,12 @@ impl NeighborList {
                 return false;
             }
             self.reference[i] = x;
-            grid.relocate(i, x);
+            if grid.contains(i) {
+                grid.relocate(i, x);
+            } else {
+                // it was waiting outside at the last build
+                grid.insert(i, x, r);
+            }
             // other users of the world's grid (a reinjection's room check)
             // then find every particle within half a skin, as after a build
             world.move_to(i, x);

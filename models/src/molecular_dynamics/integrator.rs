@@ -189,18 +189,29 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         Ok(())
     }
 
+    /// Between builds the world's grid holds each disc where the list last
+    /// saw it (the drift does not move it there); a reinjection's room
+    /// check reads the grid, so it is brought up to date before any disc
+    /// comes back in (a step in a few hundred, in the paper's hopper), and
+    /// no result depends on the skin or the list's schedule.
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
         self.step += 1;
         // who came back in (their references are stale), and whether one
         // went out to wait (the list must lose it)
         let (moved, mut rebuild) = (&mut self.moved, false);
         moved.clear();
+        if self.recycler.has_waiting() {
+            world.rebuild_grid();
+        }
         self.recycler
             .retry_waiting(world, rng, events, |i| moved.push(i as u32));
 
         let stale = self.kick_and_drift(world)?;
 
         // exits and reinjection, in index order
+        if !self.leaving.is_empty() {
+            world.rebuild_grid();
+        }
         for k in 0..self.leaving.len() {
             let i = self.leaving[k];
             if self.recycler.recycle(i as usize, world, rng, events) {
