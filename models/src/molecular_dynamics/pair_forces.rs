@@ -204,15 +204,32 @@ fn rows_forces<C: ?Sized + ContactLaw>(
     }
     let (dx, dy, dist) = (&mut dx[..m], &mut dy[..m], &mut dist[..m]);
     normals(dx, dy, dist);
+    // the running sum of the current row, in a register: `row_sum[i] +=`
+    // would wait on its own store at each pair of a row
+    let (mut sum, mut row) = (DVec2::ZERO, u32::MAX);
     for (((&Pair { i, j }, &nx), &ny), &dist) in pairs[..m].iter().zip(&*dx).zip(&*dy).zip(&*dist) {
-        let (i, j) = (i as usize, j as usize);
         let normal = DVec2::new(nx, ny);
+        let (i, j) = (i as usize, j as usize);
         // SAFETY: i, j < rows <= v.len() = r.len() (above)
         let (dv, reach) = unsafe { (*v.get_unchecked(i) - *v.get_unchecked(j), r.of(i) + r.of(j)) };
         let fv = normal * contact.normal_force(reach - dist, reach, dv.dot(normal), 1.0);
-        row_sum[i - first] += fv;
+        // 0 + F at a row's first pair, as `row_sum` starts at 0: the same
+        // sums in the same order (a mask, not a branch: rows end at random)
+        sum = restart_unless(sum, row == i as u32) + fv;
+        row = i as u32;
+        row_sum[i - first] = sum;
         each(j, fv);
     }
+}
+
+/// `v` when `keep`, else `+0` (bit masks: no branch).
+#[inline(always)]
+fn restart_unless(v: DVec2, keep: bool) -> DVec2 {
+    let mask = (keep as u64).wrapping_neg();
+    DVec2::new(
+        f64::from_bits(v.x.to_bits() & mask),
+        f64::from_bits(v.y.to_bits() & mask),
+    )
 }
 
 fn check(list: &NeighborList, d: Discs, force: &[DVec2]) {
