@@ -141,7 +141,8 @@ class Scenario:
         ``progress``: ``True`` draws a tqdm bar (``tqdm.auto``: a widget in
         a notebook, text in a terminal) when tqdm is installed, nothing
         otherwise; ``False`` nothing; a callable is called about every 0.1 s
-        with ``(steps_done, steps_total, replicas_done, replicas_total)``.
+        with ``(steps_done, steps_total, replicas_done, replicas_total)``,
+        from when the run has counted its work (the totals are never 0).
 
         The GIL is released while it runs. Ctrl-C stops it once the
         unfinished replicas have saved checkpoints, then raises

@@ -140,7 +140,8 @@ impl Scenario {
     /// it after the replicas save their checkpoints, then raises
     /// `KeyboardInterrupt`. `progress`, if given, is called in this thread
     /// about every 0.1 s and at the end with `(steps_done, steps_total,
-    /// replicas_done, replicas_total)`.
+    /// replicas_done, replicas_total)`, from when the run has counted its
+    /// work (never with totals of 0).
     #[pyo3(signature = (out = None, replicas = None, threads = None, progress = None, fresh = false))]
     fn run(
         &self,
@@ -179,13 +180,18 @@ impl Scenario {
                 return Ok(());
             };
             let c = &counter;
+            // nothing to say until the run has counted its work
+            let total_replicas = c.total_replicas.load(Ordering::Acquire);
+            if total_replicas == 0 {
+                return Ok(());
+            }
             callback.call1(
                 py,
                 (
                     c.done_steps.load(Ordering::Relaxed),
                     c.total_steps.load(Ordering::Relaxed),
                     c.done_replicas.load(Ordering::Relaxed),
-                    c.total_replicas.load(Ordering::Relaxed),
+                    total_replicas,
                 ),
             )?;
             Ok(())

@@ -38,7 +38,9 @@ pub struct ProgressCounter {
     /// Steps done, counting those of replicas finished or checkpointed
     /// before this run.
     pub done_steps: AtomicU64,
-    /// Replicas in the run.
+    /// Replicas in the run; 0 until the run has set the others (it is
+    /// stored last, with `Release`: a reader that loads it first with
+    /// `Acquire` and finds it set sees the totals too).
     pub total_replicas: AtomicU32,
     /// Replicas finished, this run or before.
     pub done_replicas: AtomicU32,
@@ -598,9 +600,9 @@ impl Board {
         if let Some(c) = &opts.counter {
             c.total_steps.store(total_steps, Ordering::Relaxed);
             c.done_steps.store(done_steps, Ordering::Relaxed);
-            c.total_replicas.store(n as u32, Ordering::Relaxed);
             c.done_replicas
                 .store(finished_before as u32, Ordering::Relaxed);
+            c.total_replicas.store(n as u32, Ordering::Release);
         }
         Self {
             lines: show && bar.is_none(),
