@@ -351,3 +351,16 @@ def test_the_ji_table_lists_the_replicas_of_a_bimodal_point(tmp_path, validation
     assert "| 13 | 1.300 ± 0.060 | 0/8 | 1.300 ± 0.060 ‡ | 0/8 |" in table
     assert "| 12 | 1.200 ± 0.004 | 0/8 | 1.200 ± 0.004 | 0/8 |" in table
     assert table.endswith("- `J_i/J_o`, H/d = 13 (dispersion 87): 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 0.80")
+
+
+def test_a_local_peak_is_found_where_the_curve_rises_again_later():
+    from reporting.curve import Curve, local_peak
+
+    # the MD flat obstacle's shape: a peak at 13, a fall at 14, higher at 16
+    ratios = {11.0: 0.57, 12.0: 0.70, 13.0: 0.823, 14.0: 0.801, 16.0: 0.843}
+    c = Curve(0.0, [point(0.0, h, r, 0.002) for h, r in ratios.items()], {})
+    assert c.peak(8.0, 16.0)["params"]["boundaries.1.height"] == 16.0
+    assert local_peak(c, 8.0, 16.0)["params"]["boundaries.1.height"] == 13.0
+    # a curve that only rises has none
+    rising = Curve(0.0, [point(0.0, h, 0.5 + 0.02 * h, 0.002) for h in ratios], {})
+    assert local_peak(rising, 8.0, 16.0) is None

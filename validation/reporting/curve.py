@@ -53,6 +53,21 @@ def has_local_peak(c: Curve, lo: float = 12.5, hi: float = 15.0) -> bool:
     return drop is not None and drop[0] > Z_MANY
 
 
+def local_peak(c: Curve, lo: float, hi: float) -> dict | None:
+    """The highest point between heights `lo` and `hi` after which `J_a`
+    falls significantly (by more than Z_MANY standard errors, to any higher
+    height): a local maximum, even where the curve later rises above it."""
+    pts = [p for p in c.usable() if not math.isnan(mean_se(p, "normalized")[0])]
+    best = None
+    for k, a in enumerate(pts):
+        if not lo <= a["params"][HEIGHT] <= hi:
+            continue
+        falls = any(z_diff(mean_se(a, "flow_rate"), mean_se(b, "flow_rate")) > Z_MANY for b in pts[k + 1 :])
+        if falls and (best is None or a["normalized"]["mean"] > best["normalized"]["mean"]):
+            best = a
+    return best
+
+
 def companion(p: dict) -> dict | None:
     return p.get("companions", {}).get("cut")
 

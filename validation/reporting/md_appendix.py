@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .curve import HEIGHT, Curve, companion, crossing, has_local_peak
+from .curve import HEIGHT, Curve, companion, crossing, local_peak
 from .folders import Study, block_of, study
 from .stats import Z_ONE, fmt, mean_se, z_diff
 
@@ -63,17 +63,20 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
         return [(f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}", "not run yet", "—")]
     c = md_curve(s)
     lo, hi = MD_WINDOW[0] * scale, MD_WINDOW[1] * scale
-    pk = c.peak(lo, hi)
+    # the highest point the curve falls after, else the highest point
+    local_pk = local_peak(c, lo, hi)
+    pk = local_pk or c.peak(lo, hi)
     if pk is None:
         return [(f"MD, {what}: a local peak", "no usable point", "not testable")]
     r, h = mean_se(pk, "normalized"), pk["params"][HEIGHT] / scale
-    local = has_local_peak(c, lo, hi)
+    local = local_pk is not None
     below = (r[0] - 1) / r[1] < -Z_ONE
     place = where[0] - 0.5 <= h <= where[1] + 0.5
     return [
         (
             f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}",
-            f"max {fmt(*r)} at {h:.3g}; " + ("falls after it" if local else "no significant fall after it"),
+            f"{'local max' if local else 'max'} {fmt(*r)} at {h:.3g}; "
+            + ("falls after it" if local else "no significant fall after it"),
             "reproduced" if local and below and place else ("shape reproduced, place not" if local and below else "not reproduced"),
         )
     ]
@@ -153,7 +156,7 @@ def round_curve_claims(r: Study) -> list[Claim]:
         ok = v[0] + Z_ONE * v[1] >= 0.6
         out.append(("MD: `J_a/J_o` ≳ 0.6 at H/d ≈ 10", fmt(*v), "reproduced" if ok else "not reproduced", f"{MD_ROUND}/"))
     cross = crossing(c.points)
-    pk = c.peak(*MD_WINDOW) if has_local_peak(c, *MD_WINDOW) else None
+    pk = local_peak(c, *MD_WINDOW)
     if cross and pk:
         h, dh = cross
         ok = h < pk["params"][HEIGHT] and (pk["params"][HEIGHT] - h) > Z_ONE * dh
@@ -215,7 +218,7 @@ def block_md_hypotheses() -> str:
         scale = D_LARGE if "bidisperse" in name else 1.0
         c = md_curve(s)
         lo, hi = MD_WINDOW[0] * scale, MD_WINDOW[1] * scale
-        pk = c.peak(lo, hi) if has_local_peak(c, lo, hi) else None
+        pk = local_peak(c, lo, hi)
         at10 = next((p for p in c.usable() if abs(p["params"][HEIGHT] / scale - 10.0) < 1e-9), None)
         v10 = mean_se(at10, "normalized") if at10 else (math.nan, math.nan)
         where = (11.4, 11.4) if scale != 1.0 else (11.0, 12.0)
