@@ -76,6 +76,12 @@ impl Recycler {
         Ok(())
     }
 
+    /// The exit, compiled: a loop over many particles can look at which
+    /// kind it is once, before it starts.
+    pub fn exit(&self) -> &ExitRule {
+        &self.exit
+    }
+
     /// Whether a particle at `p` has left.
     #[inline(always)]
     pub fn has_left(&self, p: DVec2) -> bool {

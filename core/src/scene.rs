@@ -181,21 +181,11 @@ impl Scene {
 
     /// `p` wrapped into the periodic box (`p` itself when not periodic).
     #[inline(always)]
-    pub fn wrap(&self, mut p: DVec2) -> DVec2 {
-        if let Some(bx) = &self.periodic {
-            let size = bx.size();
-            if p.x < bx.min.x {
-                p.x += size.x;
-            } else if p.x >= bx.max.x {
-                p.x -= size.x;
-            }
-            if p.y < bx.min.y {
-                p.y += size.y;
-            } else if p.y >= bx.max.y {
-                p.y -= size.y;
-            }
+    pub fn wrap(&self, p: DVec2) -> DVec2 {
+        match &self.periodic {
+            Some(bx) => bx.wrap(p),
+            None => p,
         }
-        p
     }
 
     /// All pieces.

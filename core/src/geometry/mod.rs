@@ -58,6 +58,24 @@ impl Aabb {
         self.max - self.min
     }
 
+    /// `p` brought into the box as a periodic one: moved by one width or
+    /// height where it is outside (a step never takes it further).
+    #[inline(always)]
+    pub fn wrap(&self, mut p: DVec2) -> DVec2 {
+        let size = self.size();
+        if p.x < self.min.x {
+            p.x += size.x;
+        } else if p.x >= self.max.x {
+            p.x -= size.x;
+        }
+        if p.y < self.min.y {
+            p.y += size.y;
+        } else if p.y >= self.max.y {
+            p.y -= size.y;
+        }
+        p
+    }
+
     /// Whether `p` lies inside or on the box.
     pub fn contains(&self, p: DVec2) -> bool {
         p.cmpge(self.min).all() && p.cmple(self.max).all()

@@ -7,7 +7,7 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
-use super::drift::{DriftContext, Stale, kick, kick_and_drift};
+use super::drift::{DriftContext, Stale, fastest, kick, kick_and_drift};
 use super::forces::{Fixed, ForceScratch, accelerations};
 use crate::neighbor_list::NeighborList;
 
@@ -105,10 +105,13 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         };
         let (x, v) = (&mut p.position, &mut p.velocity);
         let drift = kick_and_drift(&context, x, v, &mut self.leaving, split);
-        let (s2, i) = drift.fastest;
-        let speed = s2.sqrt();
-        if speed.is_nan() || speed > 0.5 * self.min_radius / self.dt || !p.position[i].is_finite() {
-            return Err(self.blow_up(world, i, speed));
+        let limit = 0.5 * self.min_radius / self.dt;
+        if drift.suspect(limit) {
+            let (s2, i) = fastest(&p.velocity, &p.state);
+            let speed = s2.sqrt();
+            if speed.is_nan() || speed > limit || !p.position[i].is_finite() {
+                return Err(self.blow_up(world, i, speed));
+            }
         }
         Ok(drift.stale)
     }
