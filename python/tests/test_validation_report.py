@@ -364,3 +364,23 @@ def test_a_local_peak_is_found_where_the_curve_rises_again_later():
     # a curve that only rises has none
     rising = Curve(0.0, [point(0.0, h, 0.5 + 0.02 * h, 0.002) for h in ratios], {})
     assert local_peak(rising, 8.0, 16.0) is None
+
+
+def test_the_weak_driving_study_gives_each_alpha_its_peak_and_says_how_many_replicas(tmp_path, validation_at):
+    heights = [12.0, 12.5, 13.0, 13.5, 14.0, 15.0, 17.0]
+    below = [0.95, 0.97, 0.985, 0.99, 0.975, 0.97, 0.97]  # a mild peak below 1
+    points = [point(0.062, h, r, 0.002, replicas=45) for h, r in zip(heights, below)]
+    points += [point(0.128, h, 1.0 + 0.001 * (k % 2), 0.002, replicas=45) for k, h in enumerate(heights)]
+    write_study(tmp_path / fig3.FIG3_WEAK, points)
+    validation_at(tmp_path)
+    rows = fig3.claims()
+    # Fig. 3's own study is not there: one row says so
+    assert rows[0] == "| Fig. 3: the six driving strengths | not run yet | — | `fig3-driving-strength/` |"
+    weak = {r.split(" | ")[0].strip("| "): r.split(" | ")[2] for r in rows[1:]}
+    assert weak == {
+        "Fig. 3, α = 0.062: mild local peak **below** 1 near H/d = 13.5 (45 replicas)": "reproduced",
+        "Fig. 3, α = 0.128: local peak **above** 1 (45 replicas)": "no peak resolved at these errors (±0.2%)",
+    }, weak
+    # no comparison across α, and no clogging trend, from three of the six
+    assert not any("clogging" in r or "0.333" in r for r in rows)
+    assert "| 13.5 | 0.990 ± 0.002 | 1.001 ± 0.002 |" in fig3.block_fig3_weak()

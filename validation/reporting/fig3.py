@@ -10,6 +10,10 @@ from .folders import Study, claim_rows, pending, study
 from .stats import DISPERSED, Z_MANY, Z_ONE, dispersed_line, dispersed_list, fmt, line, mark, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
+# the three weakest driving strengths at the paper's 45 replicas a point
+FIG3_WEAK = "fig3-weak-driving"
+
+
 def fig3_curves(s: Study) -> list[Curve]:
     refs = s.summary["references"]
     by_alpha: dict[float, list[dict]] = {}
@@ -57,8 +61,10 @@ def fig3_peaks(curves: list[Curve]) -> str:
     return "\n".join(rows)
 
 
-def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
-    """(the paper's claim, discflow's number, verdict) for Fig. 3's sentences."""
+def fig3_verdicts(curves: list[Curve], peaks_only: bool = False) -> list[tuple[str, str, str]]:
+    """(the paper's claim, discflow's number, verdict) for Fig. 3's
+    sentences; `peaks_only`: the peak of each α alone (a study of some of
+    the α), not the comparisons across them."""
     by = {c.alpha: c for c in curves}
     out = []
 
@@ -87,6 +93,8 @@ def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
             else:
                 verdict = f"the peak is reproduced, {want} 1 is not ({side} 1 within 2 SE)" if side == "at" else "not reproduced"
             out.append((f"α = {a}: {claim}", number, verdict))
+    if peaks_only:
+        return out
     c333, others = by.get(0.333), [by[a] for a in (0.128, 0.222) if a in by]
     if c333 is not None and c333.peak() is not None and others:
         zs = [z_diff(peak_value(c333), peak_value(o)) for o in others]
@@ -198,12 +206,32 @@ def block_fig3() -> str:
     )
 
 
+def block_fig3_weak() -> str:
+    s = study(FIG3_WEAK)
+    if s is None:
+        return pending(FIG3_WEAK)
+    curves = fig3_curves(s)
+    return "\n\n".join([s.provenance(), fig3_table(curves), fig3_peaks(curves), bimodal_list(curves)])
+
+
+def replicas_a_point(s: Study) -> int:
+    return min(p["runs"] for p in s.summary["points"])
+
+
 def claims() -> list[str]:
-    return claim_rows(
+    rows = claim_rows(
         FIG3,
         "Fig. 3: the six driving strengths",
         lambda s: [(f"Fig. 3, {claim}", number, verdict) for claim, number, verdict in fig3_verdicts(fig3_curves(s))],
     )
+    return rows + claim_rows(
+        FIG3_WEAK,
+        "Fig. 3, α = 0.062, 0.083, 0.128 at the paper's 45 replicas a point",
+        lambda s: [
+            (f"Fig. 3, {claim} ({replicas_a_point(s)} replicas)", number, verdict)
+            for claim, number, verdict in fig3_verdicts(fig3_curves(s), peaks_only=True)
+        ],
+    )
 
 
-BLOCKS = {"fig3": block_fig3}
+BLOCKS = {"fig3": block_fig3, "fig3-weak": block_fig3_weak}
