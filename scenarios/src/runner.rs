@@ -636,7 +636,7 @@ impl Board {
         }
         if self.lines {
             eprintln!(
-                "[{k}/{n}] {}-r{:04}: flow rate {:.6} per {}{} ({:.1} s)",
+                "[{k}/{n}] {}-r{:04}: flow rate {:.6} per {}{} ({:.1} s into the run)",
                 set.stem,
                 task.replica,
                 res.flow_rate,
