@@ -126,15 +126,24 @@ pub(super) fn print_summary(study: &Study, summary: &Summary) {
     }
 }
 
+/// "1 replica", "4 replicas".
+fn replicas(n: u32) -> String {
+    if n == 1 {
+        "1 replica".into()
+    } else {
+        format!("{n} replicas")
+    }
+}
+
 fn print_points(study: &Study, summary: &Summary) {
     let unit = &summary.time_unit;
     if study.is_single() {
         let p = &summary.points[0];
         println!(
-            "{}: flow rate J = {} per {unit} ({} replicas, {} clogged)",
+            "{}: flow rate J = {} per {unit} ({}, {} clogged)",
             summary.scenario,
             show(&p.flow_rate, 5),
-            p.runs,
+            replicas(p.runs),
             p.clogged
         );
         return;
@@ -184,14 +193,14 @@ fn print_points(study: &Study, summary: &Summary) {
             .map(|(k, v)| format!("{k} = {v}"))
             .collect();
         println!(
-            "reference {k} (J_o{}): {} per {unit} ({} replicas, {} clogged)",
+            "reference {k} (J_o{}): {} per {unit} ({}, {} clogged)",
             if params.is_empty() {
                 String::new()
             } else {
                 format!(", {}", params.join(", "))
             },
             show(&r.flow_rate, 5),
-            r.runs,
+            replicas(r.runs),
             r.clogged
         );
     }
