@@ -37,6 +37,7 @@ pub mod exit;
 pub mod geometry;
 pub mod grid;
 pub mod gsd;
+mod hint;
 pub mod invariants;
 pub mod observer;
 pub mod outputs;

@@ -105,6 +105,15 @@ impl Particles {
         self.streak[i] = std::hint::select_unpredictable(accepted, s.max(0) + 1, s.min(0) - 1);
     }
 
+    /// Asks for what a trial move of particle `i` reads of it: its
+    /// position, radius and streak ([`crate::hint::prefetch`]).
+    #[inline(always)]
+    pub(crate) fn prefetch(&self, i: usize) {
+        crate::hint::prefetch(&self.position, i);
+        crate::hint::prefetch(&self.radius, i);
+        crate::hint::prefetch(&self.streak, i);
+    }
+
     /// How many particles are active (inside the system).
     pub fn active_count(&self) -> usize {
         self.state

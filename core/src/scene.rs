@@ -221,14 +221,7 @@ impl Scene {
     /// listed. A hint: it changes no result.
     #[inline(always)]
     pub(crate) fn prefetch_cell(&self, cell: usize) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-            let p = self.cell_start.as_ptr().wrapping_add(cell).cast::<i8>();
-            // SAFETY: a prefetch reads nothing the program sees and cannot
-            // fault.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(p) };
-        }
+        crate::hint::prefetch(&self.cell_start, cell);
     }
 
     /// Where cell `cell`'s entries are in `cell_pieces` and `cell_piece_ids`.

@@ -22,17 +22,40 @@ pub struct World {
     scene: Arc<Scene>,
     particles: Particles,
     grid: CellGrid,
+    /// Whether what trials read (the grid's centres, the particles' arrays)
+    /// outgrows a core's cache, so that [`World::prefetch`] fetches it too.
+    outgrows_cache: bool,
 }
+
+/// Past this many bytes of data a trial may read, a trial's loads miss the
+/// cache and [`World::prefetch`] asks for them ahead. Below it the
+/// prefetches only cost issue slots (about 3% on the paper hopper); above,
+/// a trial among 32,768 discs took 1.6 times as long as among 8,192 without
+/// them, and as long with them (BENCHMARKS.md). Half the 2 MB L2 of the
+/// machine that measured it; a smaller L2 loses a little between its size
+/// and this.
+const CACHE_BYTES: usize = 1 << 20;
+
+/// How many trials ahead [`World::prefetch`] asks for a particle's own
+/// data (its position, radius, streak and grid slot), and for what those
+/// locate (its cell's pieces, the 3 × 3 block of grid cells around it):
+/// the second needs the first in the cache.
+const DATA_AHEAD: usize = 12;
+const BLOCK_AHEAD: usize = 4;
 
 impl World {
     /// A world with `particles` not yet placed (all outside the grid).
     pub fn new(scene: Arc<Scene>, mut particles: Particles) -> Self {
         let grid = CellGrid::new(*scene.layout(), particles.len());
         particles.state.fill(ParticleState::Waiting);
+        // position, radius, streak
+        let per_particle = 16 + 8 + 8;
+        let outgrows_cache = grid.scan_bytes() + per_particle * particles.len() > CACHE_BYTES;
         Self {
             scene,
             particles,
             grid,
+            outgrows_cache,
         }
     }
 
@@ -80,18 +103,35 @@ impl World {
         self.particles.position[i]
     }
 
-    /// Asks the processor to start loading what a trial move of particle
-    /// `i` (active) reads first, so that a loop that knows its next
-    /// particles (a Monte Carlo cycle's order) overlaps those loads with the
-    /// current trial's work. A hint: it changes no result.
+    /// Asks the processor to start loading what the coming trial moves
+    /// read, so that a loop that knows its next particles (a Monte Carlo
+    /// cycle's order) overlaps those loads with the current trial's work.
+    /// `next` lists the particles (active) in the order they will be tried,
+    /// `next[0]` being the one tried now; call it once per trial. A hint: it
+    /// changes no result.
     #[inline(always)]
-    pub fn prefetch(&self, i: usize) {
-        // a scene without pieces (a periodic box) has no list to fetch
-        if !self.scene.has_pieces() {
+    pub fn prefetch(&self, next: &[u32]) {
+        if self.outgrows_cache {
+            if let Some(&far) = next.get(DATA_AHEAD) {
+                self.particles.prefetch(far as usize);
+                self.grid.prefetch_home(far as usize);
+            }
+        } else if !self.scene.has_pieces() {
+            // everything is in the cache, and a scene without pieces (a
+            // periodic box) has no list to fetch
             return;
         }
-        if let Some(cell) = self.grid.home_cell_of(i) {
+        let Some(cell) = next
+            .get(BLOCK_AHEAD)
+            .and_then(|&near| self.grid.home_cell_of(near as usize))
+        else {
+            return;
+        };
+        if self.scene.has_pieces() {
             self.scene.prefetch_cell(cell);
+        }
+        if self.outgrows_cache {
+            self.grid.prefetch_block(cell);
         }
     }
 

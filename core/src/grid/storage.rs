@@ -109,6 +109,33 @@ impl CellGrid {
             + self.home.capacity() * 4
     }
 
+    /// Bytes of what an overlap query reads: the slots' centres and where
+    /// each particle is.
+    pub(crate) fn scan_bytes(&self) -> usize {
+        self.lines.len() * std::mem::size_of::<Line>() + self.home.len() * 4
+    }
+
+    /// Asks for where particle `id` is in the grid ([`crate::hint::prefetch`]).
+    #[inline(always)]
+    pub(crate) fn prefetch_home(&self, id: usize) {
+        crate::hint::prefetch(&self.home, id);
+    }
+
+    /// Asks for the centres of the 3 × 3 block of cells around cell `cell`
+    /// (the first line of each cell: all of it at the usual capacity of
+    /// four), which an overlap query there reads.
+    #[inline(always)]
+    pub(crate) fn prefetch_block(&self, cell: usize) {
+        let per_cell = self.capacity / 4;
+        let row = self.layout.dims().0 as usize * per_cell;
+        let first = (cell * per_cell).wrapping_sub(per_cell);
+        for start in [first.wrapping_sub(row), first, first.wrapping_add(row)] {
+            for k in 0..3 {
+                crate::hint::prefetch(&self.lines, start.wrapping_add(k * per_cell));
+            }
+        }
+    }
+
     /// The centre of slot `slot`.
     #[inline(always)]
     fn centre(&self, slot: usize) -> DVec2 {

@@ -108,9 +108,7 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
         // or periodic box) there is nothing to look up.
         let may_skip = self.recycler.reinjects() || self.recycler.has_waiting();
         for k in 0..self.order.len() {
-            if let Some(&ahead) = self.order.get(k + PREFETCH_AHEAD) {
-                world.prefetch(ahead as usize);
-            }
+            world.prefetch(&self.order[k..]);
             let i = self.order[k] as usize;
             if may_skip && self.skip[i] >= cycle {
                 continue;
@@ -131,10 +129,6 @@ impl<P: ?Sized + MoveProposal, A: ?Sized + AcceptanceRule> Dynamics for MonteCar
         Ok(())
     }
 }
-
-/// How many trials ahead a cycle asks for a particle's data
-/// ([`World::prefetch`]).
-const PREFETCH_AHEAD: usize = 4;
 
 /// What a checkpoint keeps of [`MonteCarloDynamics`]: the permutation is
 /// shuffled in place every cycle, so its current order is part of the state.
