@@ -62,6 +62,20 @@ pub struct FlowRateResult {
     pub block_stderr: Option<f64>,
 }
 
+/// What [`FlowRate`] gives for a point: each block's rate averaged over
+/// the replicas that did not clog, with its standard error across them, so
+/// that a summary shows whether the flow was steady through the window
+/// (the point's own `flow_rate` is the mean over the whole window).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FlowRateMerged {
+    /// Replicas combined.
+    pub replicas: usize,
+    /// Each block's rate, averaged over the replicas, in order.
+    pub block_rates: Vec<f64>,
+    /// Their standard errors across the replicas (`None` for one replica).
+    pub block_rates_stderr: Vec<Option<f64>>,
+}
+
 #[typetag::serde]
 impl Observer for FlowRate {
     fn validate(&self) -> Result<(), FieldError> {
@@ -84,6 +98,26 @@ impl Observer for FlowRate {
             let block = ((info.step - 1) * blocks as u64 / self.steps) as usize;
             self.counts[block.min(blocks - 1)] += 1;
         }
+    }
+
+    fn merge(&self, results: &[serde_json::Value]) -> Option<serde_json::Value> {
+        let parsed: Vec<FlowRateResult> = discflow_core::observer::results_of(results);
+        let blocks = parsed.first()?.block_rates.len();
+        if parsed.iter().any(|r| r.block_rates.len() != blocks) {
+            return None;
+        }
+        let mut merged = FlowRateMerged {
+            replicas: parsed.len(),
+            block_rates: Vec::with_capacity(blocks),
+            block_rates_stderr: Vec::with_capacity(blocks),
+        };
+        for b in 0..blocks {
+            let rates: Vec<f64> = parsed.iter().map(|r| r.block_rates[b]).collect();
+            let (mean, stderr) = mean_stderr(&rates);
+            merged.block_rates.push(mean?);
+            merged.block_rates_stderr.push(stderr);
+        }
+        serde_json::to_value(merged).ok()
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
@@ -137,5 +171,43 @@ inventory::submit! {
         name: "FlowRate",
         summary: "egress per unit model time over the measurement window (J_a, or J_i in a cut hopper), with block rates",
         example: "type = \"FlowRate\"\nblocks = 10   # optional: equal blocks of the window",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn result(block_rates: &[f64]) -> serde_json::Value {
+        serde_json::to_value(FlowRateResult {
+            egress: 0,
+            time: 1.0,
+            flow_rate: 0.0,
+            block_rates: block_rates.to_vec(),
+            block_stderr: None,
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn merge_averages_each_block_over_the_replicas() {
+        let merged = FlowRate::default()
+            .merge(&[result(&[1.0, 4.0]), result(&[3.0, 4.0])])
+            .unwrap();
+        let merged: FlowRateMerged = serde_json::from_value(merged).unwrap();
+        assert_eq!(merged.replicas, 2);
+        assert_eq!(merged.block_rates, vec![2.0, 4.0]);
+        // the standard error of {1, 3}: sample sd sqrt(2) over sqrt(2)
+        assert_eq!(merged.block_rates_stderr, vec![Some(1.0), Some(0.0)]);
+    }
+
+    #[test]
+    fn merge_refuses_replicas_with_different_blocks() {
+        assert!(
+            FlowRate::default()
+                .merge(&[result(&[1.0, 2.0]), result(&[1.0])])
+                .is_none()
+        );
+        assert!(FlowRate::default().merge(&[]).is_none());
     }
 }
