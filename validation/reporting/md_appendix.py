@@ -13,6 +13,10 @@ from .stats import Z_ONE, fmt, mean_se, z_diff
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
 # the gravity that gives the paper's J_o (g = 8e-7), and its dt check
 MD_WEAK, MD_WEAK_DT = "md-weak-gravity", "md-weak-gravity-dt"
+# whether the hopper is steady there, under SPEC's ShiftUp and under
+# TopWindow (no overlap on re-entry); the curve with TopWindow
+MD_DRAIN, MD_WEAK_TW = "md-weak-gravity-drain", "md-weak-gravity-topwindow"
+REINJECTION = "reinjection.type"
 PAPER_JO = 0.0319  # the paper's monodisperse J_o, per time unit
 MD_HYPOTHESES = [
     ("md-hyp-damping-reduced-mass", "damping on the reduced mass (LAMMPS `gran/hooke`)"),
@@ -51,6 +55,72 @@ def md_dt_table(s: Study) -> str:
         z = z_diff(mean_se(p, "flow_rate"), mean_se(pts[0], "flow_rate"))
         rows.append(f"| {p['params']['model.dt']:g} | {fmt(*mean_se(p, 'flow_rate'), digits=5)} | {z:+.1f} |")
     return "\n".join(rows)
+
+
+def blocks_of(point: dict) -> list[tuple[float, float]]:
+    """A point's FlowRate blocks: (mean, standard error) across replicas."""
+    fr = point["observers"]["FlowRate"]
+    nan = float("nan")
+    return [(m, nan if e is None else e) for m, e in zip(fr["block_rates"], fr["block_rates_stderr"])]
+
+
+def steadiness(point: dict) -> tuple[tuple[float, float], tuple[float, float], float]:
+    """The last block against the blocks between the first (the lattice
+    start collapsing) and the last: their mean, the last, and the
+    difference in standard errors."""
+    blocks = blocks_of(point)
+    middle = blocks[1:-1]
+    m = sum(b[0] for b in middle) / len(middle)
+    se = math.sqrt(sum(b[1] ** 2 for b in middle)) / len(middle)
+    last = blocks[-1]
+    return (m, se), last, z_diff(last, (m, se))
+
+
+def drain_table(s: Study) -> str:
+    pts = sorted(s.summary["points"], key=lambda p: p["params"][REINJECTION])
+    names = [p["params"][REINJECTION] for p in pts]
+    window = pts[0]["params"]["run.measure"]
+    n = len(blocks_of(pts[0]))
+    rows = ["| time units | " + " | ".join(f"`{x}`" for x in names) + " |", "|---" * (len(names) + 1) + "|"]
+    for b in range(n):
+        cells = [fmt(*blocks_of(p)[b], digits=4) for p in pts]
+        rows.append(f"| {b * window / n:g}–{(b + 1) * window / n:g} | " + " | ".join(cells) + " |")
+    lines = []
+    for name, p in zip(names, pts):
+        middle, last, z = steadiness(p)
+        lines.append(
+            f"- `{name}`: the last block {fmt(*last, digits=4)} against {fmt(*middle, digits=4)} "
+            f"in the blocks between the first and the last ({z:+.1f} SE)."
+        )
+    return "\n".join(rows) + "\n\nBlock rates per time unit, mean ± SE across the replicas.\n\n" + "\n".join(lines)
+
+
+def drain_claims() -> list[Claim]:
+    s = study(MD_DRAIN)
+    if s is None:
+        return []
+    out = []
+    for p in sorted(s.summary["points"], key=lambda p: p["params"][REINJECTION]):
+        middle, last, z = steadiness(p)
+        out.append(
+            (
+                f"(our check) MD at g = 8e-7: the flow is steady through 168,000 time units with `{p['params'][REINJECTION]}` reinjection",
+                f"last block {fmt(*last, digits=4)} against {fmt(*middle, digits=4)} before it ({z:+.1f} SE)",
+                "holds" if abs(z) < Z_ONE else "does not hold",
+                f"{MD_DRAIN}/",
+            )
+        )
+    return out
+
+
+def shiftup_drains() -> bool:
+    """Whether the drain study found SPEC's ShiftUp hopper unsteady at
+    g = 8e-7 (then the ShiftUp curve there tests nothing)."""
+    s = study(MD_DRAIN)
+    if s is None:
+        return False
+    shift = [p for p in s.summary["points"] if p["params"][REINJECTION] == "ShiftUp"]
+    return bool(shift) and abs(steadiness(shift[0])[2]) >= Z_ONE
 
 
 def span(where: tuple[float, float]) -> str:
@@ -192,9 +262,19 @@ def md_claims() -> list[Claim]:
         out.append(round_against_flat(r, f))
     if r:
         out.append(jo_claim(r, "at SPEC's g = 1e-4", MD_ROUND))
+    weak = []
     if w:
-        out.append(jo_claim(w, "at g = 8e-7", MD_WEAK))
-    out += peak_rows(MD_WEAK, "mono, round obstacle, at g = 8e-7", 1.0, (12, 12))
+        weak.append(jo_claim(w, "at g = 8e-7", MD_WEAK))
+    weak += peak_rows(MD_WEAK, "mono, round obstacle, at g = 8e-7", 1.0, (12, 12))
+    if shiftup_drains():
+        # the hopper empties into the sky under ShiftUp there: its numbers
+        # are not a steady flow's
+        weak = [(c, n, f"not testable (the flow is not steady: `{MD_DRAIN}/`)", f) for c, n, _, f in weak]
+    out += drain_claims() + weak
+    tw = study(MD_WEAK_TW)
+    if tw:
+        out.append(jo_claim(tw, "at g = 8e-7, re-entry without overlap (TopWindow)", MD_WEAK_TW))
+    out += peak_rows(MD_WEAK_TW, "mono, round obstacle, at g = 8e-7, re-entry without overlap", 1.0, (12, 12))
     if r and b:
         out.append(mixture_ratio(r, b))
     if r:
@@ -247,6 +327,8 @@ BLOCKS = {
     "md-dt": lambda: block_of(MD_DT, md_dt_table),
     "md-weak": lambda: block_of(MD_WEAK, md_table),
     "md-weak-dt": lambda: block_of(MD_WEAK_DT, md_dt_table),
+    "md-weak-drain": lambda: block_of(MD_DRAIN, drain_table),
+    "md-weak-topwindow": lambda: block_of(MD_WEAK_TW, md_table),
     "md-round": lambda: block_of(MD_ROUND, md_table),
     "md-flat": lambda: block_of(MD_FLAT, md_table),
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
