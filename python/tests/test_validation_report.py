@@ -384,3 +384,39 @@ def test_the_weak_driving_study_gives_each_alpha_its_peak_and_says_how_many_repl
     # no comparison across α, and no clogging trend, from three of the six
     assert not any("clogging" in r or "0.333" in r for r in rows)
     assert "| 13.5 | 0.990 ± 0.002 | 1.001 ± 0.002 |" in fig3.block_fig3_weak()
+
+
+def drain_point(reinjection, blocks, se=0.0005):
+    """A point of the weak-gravity drain study whose FlowRate blocks are
+    `blocks` across the replicas, each with standard error `se`."""
+    return {
+        "params": {"reinjection.type": reinjection, "run.measure": 168000},
+        "runs": 4,
+        "clogged": 0,
+        "flow_rate": {"mean": sum(blocks) / len(blocks), "stderr": se},
+        "observers": {"FlowRate": {"replicas": 4, "block_rates": blocks, "block_rates_stderr": [se] * len(blocks)}},
+        "replicas": [],
+    }
+
+
+def test_an_unsteady_weak_gravity_hopper_makes_its_curve_untestable(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    # the first block holds the lattice start's collapse
+    steady = [0.027] + [0.029] * 7
+    rising = [0.027] + [0.029] * 5 + [0.033, 0.051]
+    write_md(tmp_path / md.MD_DRAIN, [drain_point("ShiftUp", rising), drain_point("TopWindow", steady)], 0.03)
+    write_md(tmp_path / md.MD_WEAK, [md_point(h, 0.8, 0.0333) for h in (10.0, 12.0, 13.0, 14.0)], 0.0333)
+    validation_at(tmp_path)
+    claims = {c: (n, v) for c, n, v, _ in md.md_claims()}
+    shift = "(our check) MD at g = 8e-7: the flow is steady through 168,000 time units with `ShiftUp` reinjection"
+    top = shift.replace("ShiftUp", "TopWindow")
+    assert claims[shift][1] == "does not hold"
+    assert claims[shift][0].startswith("last block 0.0510 ± 0.0005 against 0.0297 ± 0.0002")
+    assert claims[top][1] == "holds"
+    # the ShiftUp curve's rows keep their numbers and lose their verdicts
+    weak = claims["MD: `J_o` ≈ 0.0319 per time unit (monodisperse), at g = 8e-7"]
+    assert weak[0].startswith("0.0333")
+    assert weak[1] == "not testable (the flow is not steady: `md-weak-gravity-drain/`)"
+    table = md.drain_table(md.study(md.MD_DRAIN))
+    assert "| 147000–168000 | 0.0510 ± 0.0005 | 0.0290 ± 0.0005 |" in table

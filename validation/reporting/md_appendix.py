@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 from .curve import HEIGHT, Curve, companion, crossing, local_peak
-from .folders import Study, block_of, study
+from .folders import Study, block_of, folder, study
 from .stats import Z_ONE, fmt, mean_se, z_diff
 
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
@@ -92,7 +92,28 @@ def drain_table(s: Study) -> str:
             f"- `{name}`: the last block {fmt(*last, digits=4)} against {fmt(*middle, digits=4)} "
             f"in the blocks between the first and the last ({z:+.1f} SE)."
         )
-    return "\n".join(rows) + "\n\nBlock rates per time unit, mean ± SE across the replicas.\n\n" + "\n".join(lines)
+    text = "\n".join(rows) + "\n\nBlock rates per time unit, mean ± SE across the replicas.\n\n" + "\n".join(lines)
+    return text + in_flight_table(s)
+
+
+def in_flight_table(s: Study) -> str:
+    """Where the discs of one ShiftUp replica were (`in-flight.csv`, written
+    by the folder's in_flight.py from a trajectory), every other frame."""
+    path = folder(s.name) / "in-flight.csv"
+    if not path.is_file():
+        return ""
+    lines = path.read_text().splitlines()[1:]
+    rows = [
+        "| time units | discs in the hopper | above the top border | highest disc (y/d) | median speed (d per time unit) |",
+        "|---|---|---|---|---|",
+    ]
+    for line in lines[::2]:
+        t, inside, above, top, median, _ = line.split(",")
+        rows.append(f"| {t} | {inside} | {above} | {top} | {median} |")
+    return (
+        f"\n\nWhere the discs of the `ShiftUp` replica 0 were (`{s.name}/in-flight.csv`, "
+        "from a trajectory of the same run; its `in_flight.py` gives the command):\n\n" + "\n".join(rows)
+    )
 
 
 def drain_claims() -> list[Claim]:
