@@ -17,6 +17,30 @@ fn main() {
     let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
     let rustc = output(Command::new(rustc).arg("--version")).unwrap_or_else(|| "unknown".into());
     println!("cargo:rustc-env=DISCFLOW_GIT_COMMIT={commit}");
+    // whether the sources built differ from that commit: tracked Rust
+    // files, manifests or the lock file changed and not committed (a
+    // binary built before its commit would otherwise name the one before)
+    let sources = ["*.rs", "*.toml", "Cargo.lock"];
+    let git_in = |args: &[&str]| {
+        let mut cmd = Command::new("git");
+        cmd.args(["-C", &dir]).args(args).arg("--").args(sources);
+        output(&mut cmd)
+    };
+    let modified = git_in(&["status", "--porcelain", "--untracked-files=no"]).is_some();
+    println!("cargo:rustc-env=DISCFLOW_SOURCE_MODIFIED={modified}");
+    // so an edit anywhere is seen: every tracked source, paths relative to
+    // the workspace root
+    if let (Some(root), Some(files)) = (
+        output(Command::new("git").args(["-C", &dir, "rev-parse", "--show-toplevel"])),
+        git_in(&["ls-files", "--full-name"]),
+    ) {
+        for file in files.lines() {
+            println!(
+                "cargo:rerun-if-changed={}",
+                Path::new(&root).join(file).display()
+            );
+        }
+    }
     println!("cargo:rustc-env=DISCFLOW_RUSTC={rustc}");
     // a new commit changes HEAD or the branch it points to
     if let Some(git) =

@@ -269,6 +269,19 @@ fn git_head() -> Option<String> {
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
+/// Whether this checkout's sources have changes not committed, by the
+/// build script's rule, if git and a checkout are here.
+fn git_modified() -> Option<bool> {
+    let out = Command::new("git")
+        .args(["-C", env!("CARGO_MANIFEST_DIR"), "status", "--porcelain"])
+        .args(["--untracked-files=no", "--", "*.rs", "*.toml", "Cargo.lock"])
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| !String::from_utf8_lossy(&out.stdout).trim().is_empty())
+}
+
 #[test]
 fn results_and_version_carry_their_provenance() {
     let dir = tempfile::tempdir().unwrap();
@@ -314,10 +327,14 @@ fn results_and_version_carry_their_provenance() {
     assert_eq!(
         keys,
         [
-            "commit", "discflow", "finished", "host", "kernel", "rustc", "started", "threads"
+            "commit", "discflow", "finished", "host", "kernel", "modified", "rustc", "started",
+            "threads"
         ]
     );
-    for k in ["commit", "discflow", "kernel", "rustc", "host", "threads"] {
+    assert_eq!(run["modified"], git_modified().unwrap_or(false), "{run}");
+    for k in [
+        "commit", "discflow", "kernel", "modified", "rustc", "host", "threads",
+    ] {
         assert_eq!(replica[k], run[k], "{k}");
     }
     let (r0, r1) = (

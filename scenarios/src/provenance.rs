@@ -10,6 +10,10 @@ use serde::{Deserialize, Serialize};
 /// The git commit this build comes from (`unknown` outside a checkout).
 pub const COMMIT: &str = env!("DISCFLOW_GIT_COMMIT");
 
+/// Whether the sources built had changes not in [`COMMIT`] (tracked Rust
+/// files, manifests or the lock file).
+pub const SOURCE_MODIFIED: &str = env!("DISCFLOW_SOURCE_MODIFIED");
+
 /// The compiler that built it (`rustc --version`).
 pub const RUSTC: &str = env!("DISCFLOW_RUSTC");
 
@@ -31,6 +35,10 @@ pub struct Build {
     pub discflow: String,
     /// Git commit, or `unknown`.
     pub commit: String,
+    /// Whether the sources built differed from `commit` (uncommitted
+    /// changes): then the commit alone does not say what ran.
+    #[serde(default)]
+    pub modified: bool,
     /// `rustc --version` of the build.
     pub rustc: String,
     /// The overlap kernel in use: `AVX`, `SSE2` or `scalar`.
@@ -43,6 +51,7 @@ impl Build {
         Self {
             discflow: env!("CARGO_PKG_VERSION").to_string(),
             commit: COMMIT.to_string(),
+            modified: SOURCE_MODIFIED == "true",
             rustc: RUSTC.to_string(),
             kernel: discflow_core::grid::overlap_kernel().to_string(),
         }

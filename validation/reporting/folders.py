@@ -26,7 +26,9 @@ class Study:
 
     @property
     def commit(self) -> str:
-        return self.run["provenance"]["commit"][:7]
+        """The run's commit; marked where the build had changes beyond it."""
+        p = self.run["provenance"]
+        return p["commit"][:7] + (" (with uncommitted changes)" if p.get("modified") else "")
 
     @property
     def date(self) -> str:
