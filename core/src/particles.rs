@@ -114,6 +114,15 @@ impl Particles {
         crate::hint::prefetch(&self.streak, i);
     }
 
+    /// Bytes of what trial moves read of the particles: the arrays
+    /// [`Particles::prefetch`] asks for.
+    pub(crate) fn trial_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        size_of_val(&self.position[..])
+            + size_of_val(&self.radius[..])
+            + size_of_val(&self.streak[..])
+    }
+
     /// How many particles are active (inside the system).
     pub fn active_count(&self) -> usize {
         self.state

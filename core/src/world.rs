@@ -48,9 +48,7 @@ impl World {
     pub fn new(scene: Arc<Scene>, mut particles: Particles) -> Self {
         let grid = CellGrid::new(*scene.layout(), particles.len());
         particles.state.fill(ParticleState::Waiting);
-        // position, radius, streak
-        let per_particle = 16 + 8 + 8;
-        let outgrows_cache = grid.scan_bytes() + per_particle * particles.len() > CACHE_BYTES;
+        let outgrows_cache = grid.scan_bytes() + particles.trial_bytes() > CACHE_BYTES;
         Self {
             scene,
             particles,
