@@ -420,3 +420,22 @@ def test_an_unsteady_weak_gravity_hopper_makes_its_curve_untestable(tmp_path, va
     assert weak[1] == "not testable (the flow is not steady: `md-weak-gravity-drain/`)"
     table = md.drain_table(md.study(md.MD_DRAIN))
     assert "| 147000–168000 | 0.0510 ± 0.0005 | 0.0290 ± 0.0005 |" in table
+
+
+def test_the_two_gravities_are_compared_height_by_height(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    heights = [10.0, 12.0, 13.0, 14.0]
+    strong = [0.46, 0.76, 0.90, 0.83]
+    write_md(tmp_path / md.MD_ROUND, [md_point(h, r, 0.36) for h, r in zip(heights, strong)], 0.36)
+    # the same curve but at 14, 0.02 above: 0.02 / (0.002 √2) = 7.1 SE
+    weak = [0.46, 0.76, 0.90, 0.85]
+    write_md(tmp_path / md.MD_WEAK_TW, [md_point(h, r, 0.0295) for h, r in zip(heights + [16.0], weak + [0.88])], 0.0295)
+    validation_at(tmp_path)
+    claims = {c: (n, v) for c, n, v, _ in md.md_claims()}
+    number, verdict = claims["(our check) MD `J_a/J_o` is the same at g = 8e-7 (TopWindow) as at SPEC's g = 1e-4"]
+    assert verdict == "does not hold"
+    assert number == "within 2 SE at 3 of 4 heights; the largest difference +2.4% (+7.1 SE) at H/d = 14"
+    table = md.gravity_table(md.study(md.MD_WEAK_TW))
+    assert "| 14 | 0.830 ± 0.002 | 0.850 ± 0.002 | +7.1 |" in table
+    assert "| 16 |" not in table

@@ -273,6 +273,44 @@ def round_curve_claims(r: Study) -> list[Claim]:
     return out
 
 
+def gravity_pairs(r: Study, tw: Study) -> list[tuple[float, tuple[float, float], tuple[float, float], float]]:
+    """`J_a/J_o` at the heights both curves ran: at SPEC's g = 1e-4 (ShiftUp)
+    and at g = 8e-7 (TopWindow), and their difference in standard errors."""
+    strong = {p["params"][HEIGHT]: p for p in md_curve(r).usable()}
+    out = []
+    for p in sorted(md_curve(tw).usable(), key=lambda p: p["params"][HEIGHT]):
+        h = p["params"][HEIGHT]
+        if h in strong:
+            a, b = mean_se(strong[h], "normalized"), mean_se(p, "normalized")
+            out.append((h, a, b, z_diff(b, a)))
+    return out
+
+
+def gravity_table(tw: Study) -> str:
+    r = study(MD_ROUND)
+    if r is None:
+        return f"The curve at g = 1e-4 (`{MD_ROUND}/`) is not run yet."
+    rows = ["| H/d | `J_a/J_o` at g = 1e-4 (ShiftUp) | at g = 8e-7 (TopWindow) | difference (SE) |", "|---|---|---|---|"]
+    for h, a, b, z in gravity_pairs(r, tw):
+        rows.append(f"| {h:g} | {fmt(*a)} | {fmt(*b)} | {z:+.1f} |")
+    return "\n".join(rows) + f"\n\nThe first column is `{MD_ROUND}/`'s curve (run on {r.date} at commit {r.commit})."
+
+
+def gravity_claim(r: Study, tw: Study) -> Claim | None:
+    pairs = gravity_pairs(r, tw)
+    if not pairs:
+        return None
+    off = [(h, z) for h, _, _, z in pairs if abs(z) > Z_ONE]
+    h, a, b, z = max(pairs, key=lambda t: abs(t[3]))
+    rel = (b[0] - a[0]) / a[0]
+    return (
+        "(our check) MD `J_a/J_o` is the same at g = 8e-7 (TopWindow) as at SPEC's g = 1e-4",
+        f"within 2 SE at {len(pairs) - len(off)} of {len(pairs)} heights; the largest difference {rel:+.1%} ({z:+.1f} SE) at H/d = {h:g}",
+        "holds" if not off else "does not hold",
+        f"{MD_ROUND}/, {MD_WEAK_TW}/",
+    )
+
+
 def md_claims() -> list[Claim]:
     out = [c for c in (dt_claim(MD_DT, "1e-4"), dt_claim(MD_WEAK_DT, "8e-7")) if c]
     out += peak_rows(MD_ROUND, "mono, round obstacle", 1.0, (12, 12))
@@ -296,6 +334,9 @@ def md_claims() -> list[Claim]:
     if tw:
         out.append(jo_claim(tw, "at g = 8e-7, re-entry without overlap (TopWindow)", MD_WEAK_TW))
     out += peak_rows(MD_WEAK_TW, "mono, round obstacle, at g = 8e-7, re-entry without overlap", 1.0, (12, 12))
+    gravity = gravity_claim(r, tw) if r and tw else None
+    if gravity:
+        out.append(gravity)
     if r and b:
         out.append(mixture_ratio(r, b))
     if r:
@@ -350,6 +391,7 @@ BLOCKS = {
     "md-weak-dt": lambda: block_of(MD_WEAK_DT, md_dt_table),
     "md-weak-drain": lambda: block_of(MD_DRAIN, drain_table),
     "md-weak-topwindow": lambda: block_of(MD_WEAK_TW, md_table),
+    "md-gravity": lambda: block_of(MD_WEAK_TW, gravity_table),
     "md-round": lambda: block_of(MD_ROUND, md_table),
     "md-flat": lambda: block_of(MD_FLAT, md_table),
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
