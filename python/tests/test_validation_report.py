@@ -439,3 +439,18 @@ def test_the_two_gravities_are_compared_height_by_height(tmp_path, validation_at
     table = md.gravity_table(md.study(md.MD_WEAK_TW))
     assert "| 14 | 0.830 ± 0.002 | 0.850 ± 0.002 | +7.1 |" in table
     assert "| 16 |" not in table
+
+
+def test_the_mixture_ratio_falls_back_to_the_obstacle_hypothesis_reference(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    heights = [10.0, 12.0, 13.0, 14.0]
+    write_md(tmp_path / md.MD_ROUND, [md_point(h, 0.8, 0.36) for h in heights], 0.36)
+    # the hypothesis changes only the obstacle: its reference is SPEC's mixture
+    write_md(tmp_path / md.MD_BI_REF, [md_point(h * md.D_LARGE, 0.8, 0.52) for h in heights], 0.52)
+    validation_at(tmp_path)
+    rows = {c: (n, v, f) for c, n, v, f in md.md_claims()}
+    number, verdict, where = rows["MD: the mixture's `J_o` is 27% above the monodisperse one"]
+    assert number.startswith("ratio 1.444 ± 0.002")
+    assert verdict == "not reproduced"
+    assert where == f"{md.MD_ROUND}/, {md.MD_BI_REF}/"

@@ -222,6 +222,12 @@ def round_against_flat(r: Study, f: Study) -> Claim:
     )
 
 
+# The obstacle hypothesis changes only the obstacle, which a reference run
+# lacks: its reference is SPEC's mixture without obstacle, the same runs as
+# the mixture study's reference (4 of its 6 replicas).
+MD_BI_REF = "md-hyp-bidisperse-obstacle-small-units"
+
+
 def mixture_ratio(r: Study, b: Study) -> Claim:
     ratio = mean_se(b.summary["references"][0], "flow_rate")
     mono = mean_se(r.summary["references"][0], "flow_rate")
@@ -231,7 +237,7 @@ def mixture_ratio(r: Study, b: Study) -> Claim:
         "MD: the mixture's `J_o` is 27% above the monodisperse one",
         f"ratio {q:.3f} ± {dq:.3f} ({(q - 1.27) / dq:+.1f} SE from 1.27)",
         "reproduced" if abs(q - 1.27) < Z_ONE * dq else "not reproduced",
-        f"{MD_ROUND}/, {MD_BI}/",
+        f"{MD_ROUND}/, {b.name}/",
     )
 
 
@@ -337,8 +343,9 @@ def md_claims() -> list[Claim]:
     gravity = gravity_claim(r, tw) if r and tw else None
     if gravity:
         out.append(gravity)
-    if r and b:
-        out.append(mixture_ratio(r, b))
+    mixture = b or study(MD_BI_REF)
+    if r and mixture:
+        out.append(mixture_ratio(r, mixture))
     if r:
         out += round_curve_claims(r)
     return out
