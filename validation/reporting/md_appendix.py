@@ -205,14 +205,19 @@ def peak_rows(name: str, what: str, scale: float, where: tuple[float, float]) ->
     return [(*claim, name) for claim in md_peak_claims(name, what, scale, where)]
 
 
+def by_height(first: list[dict], second: list[dict]) -> list[tuple[float, tuple[float, float], tuple[float, float]]]:
+    """`J_a/J_o` (mean, SE) of two curves at the heights both ran, ascending."""
+    at = {p["params"][HEIGHT]: p for p in first}
+    both = [p for p in second if p["params"][HEIGHT] in at]
+    return [
+        (p["params"][HEIGHT], mean_se(at[p["params"][HEIGHT]], "normalized"), mean_se(p, "normalized"))
+        for p in sorted(both, key=lambda p: p["params"][HEIGHT])
+    ]
+
+
 def round_against_flat(r: Study, f: Study) -> Claim:
     """"Blocks less": `J_a/J_o` higher at the heights both ran, point by point."""
-    both = {p["params"][HEIGHT]: p for p in r.summary["points"]}
-    zs = [
-        z_diff(mean_se(both[p["params"][HEIGHT]], "normalized"), mean_se(p, "normalized"))
-        for p in f.summary["points"]
-        if p["params"][HEIGHT] in both
-    ]
+    zs = [z_diff(a, b) for _, a, b in by_height(r.summary["points"], f.summary["points"])]
     higher, lower = sum(z > Z_ONE for z in zs), sum(z < -Z_ONE for z in zs)
     return (
         "MD: the round obstacle blocks less than the flat one",
@@ -282,14 +287,7 @@ def round_curve_claims(r: Study) -> list[Claim]:
 def gravity_pairs(r: Study, tw: Study) -> list[tuple[float, tuple[float, float], tuple[float, float], float]]:
     """`J_a/J_o` at the heights both curves ran: at SPEC's g = 1e-4 (ShiftUp)
     and at g = 8e-7 (TopWindow), and their difference in standard errors."""
-    strong = {p["params"][HEIGHT]: p for p in md_curve(r).usable()}
-    out = []
-    for p in sorted(md_curve(tw).usable(), key=lambda p: p["params"][HEIGHT]):
-        h = p["params"][HEIGHT]
-        if h in strong:
-            a, b = mean_se(strong[h], "normalized"), mean_se(p, "normalized")
-            out.append((h, a, b, z_diff(b, a)))
-    return out
+    return [(h, a, b, z_diff(b, a)) for h, a, b in by_height(md_curve(r).usable(), md_curve(tw).usable())]
 
 
 def gravity_table(tw: Study) -> str:
@@ -306,12 +304,12 @@ def gravity_claim(r: Study, tw: Study) -> Claim | None:
     pairs = gravity_pairs(r, tw)
     if not pairs:
         return None
-    off = [(h, z) for h, _, _, z in pairs if abs(z) > Z_ONE]
+    off = sum(abs(z) > Z_ONE for *_, z in pairs)
     h, a, b, z = max(pairs, key=lambda t: abs(t[3]))
     rel = (b[0] - a[0]) / a[0]
     return (
         "(our check) MD `J_a/J_o` is the same at g = 8e-7 (TopWindow) as at SPEC's g = 1e-4",
-        f"within 2 SE at {len(pairs) - len(off)} of {len(pairs)} heights; the largest difference {rel:+.1%} ({z:+.1f} SE) at H/d = {h:g}",
+        f"within 2 SE at {len(pairs) - off} of {len(pairs)} heights; the largest difference {rel:+.1%} ({z:+.1f} SE) at H/d = {h:g}",
         "holds" if not off else "does not hold",
         f"{MD_ROUND}/, {MD_WEAK_TW}/",
     )
