@@ -20,20 +20,21 @@ fn main() {
     // whether the sources built differ from that commit: tracked Rust
     // files, manifests or the lock file changed and not committed (a
     // binary built before its commit would otherwise name the one before)
+    // from the top of the work tree: a pathspec is relative to the
+    // directory git runs in, and this crate's is only one of the workspace's
+    let root = output(Command::new("git").args(["-C", &dir, "rev-parse", "--show-toplevel"]));
+    let top = root.clone().unwrap_or_else(|| dir.clone());
     let sources = ["*.rs", "*.toml", "Cargo.lock"];
     let git_in = |args: &[&str]| {
         let mut cmd = Command::new("git");
-        cmd.args(["-C", &dir]).args(args).arg("--").args(sources);
+        cmd.args(["-C", &top]).args(args).arg("--").args(sources);
         output(&mut cmd)
     };
     let modified = git_in(&["status", "--porcelain", "--untracked-files=no"]).is_some();
     println!("cargo:rustc-env=DISCFLOW_SOURCE_MODIFIED={modified}");
     // so an edit anywhere is seen: every tracked source, paths relative to
     // the workspace root
-    if let (Some(root), Some(files)) = (
-        output(Command::new("git").args(["-C", &dir, "rev-parse", "--show-toplevel"])),
-        git_in(&["ls-files", "--full-name"]),
-    ) {
+    if let (Some(root), Some(files)) = (root, git_in(&["ls-files", "--full-name"])) {
         for file in files.lines() {
             println!(
                 "cargo:rerun-if-changed={}",

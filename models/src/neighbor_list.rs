@@ -405,15 +405,6 @@ impl NeighborList {
             })
     }
 
-    /// How many entries the rows `rows` have room for: at least their pairs.
-    #[inline(always)]
-    pub fn entries_of(&self, rows: std::ops::Range<usize>) -> usize {
-        match (self.start.get(rows.start), self.start.get(rows.end)) {
-            (Some(&a), Some(&b)) if rows.start < rows.end => (b - a) as usize,
-            _ => 0,
-        }
-    }
-
     /// Number of pairs in the list.
     pub fn pairs(&self) -> usize {
         (0..self.rows()).map(|i| self.of(i).len()).sum()

@@ -4,20 +4,19 @@
 use discflow_core::{ContactLaw, DVec2, ParticleState, World};
 
 use super::pair_forces::{
-    Discs, FlatScratch, SplitScratch, add_pair_forces, add_pair_forces_split, same_radius,
+    Discs, SplitScratch, add_pair_forces, add_pair_forces_split, same_radius,
 };
 use crate::neighbor_list::NeighborList;
 
 /// Working arrays kept between steps.
 #[derive(Default)]
 pub(super) struct ForceScratch {
-    flat: FlatScratch,
     split: SplitScratch,
 }
 
 impl ForceScratch {
     pub(super) fn heap_bytes(&self) -> usize {
-        self.flat.heap_bytes() + self.split.heap_bytes()
+        self.split.heap_bytes()
     }
 }
 
@@ -104,7 +103,7 @@ pub(super) fn accelerations<C: ?Sized + ContactLaw>(
         );
     } else {
         acc.iter_mut().for_each(|a| *a = DVec2::ZERO);
-        add_pair_forces(contact, neighbors, discs, periodic, acc, &mut scratch.flat);
+        add_pair_forces(contact, neighbors, discs, periodic, acc);
         for k in 0..neighbors.wall_rows() {
             let i = neighbors.wall_row(k).0;
             acc[i] = wall(k, acc[i]);

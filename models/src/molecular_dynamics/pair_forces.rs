@@ -70,166 +70,102 @@ fn touches(d: DVec2, reach: f64) -> bool {
     r2 < reach * reach && r2 > 0.0
 }
 
-/// A touching pair of the list: row `i`, partner `j`.
-#[derive(Clone, Copy, Default)]
-struct Pair {
-    i: u32,
-    j: u32,
+/// Where [`rows_forces`] puts what it computes: the force `F` of each
+/// touching pair (row `i`, partner `j`), on the partner's side as `−F`,
+/// and each row's sum, on the row's side.
+trait PairSink {
+    /// A touching pair's force `F` on its row particle, for partner `j`.
+    fn pair(&mut self, j: usize, f: DVec2);
+    /// The sum of row `i`'s forces, after its last pair (`+0` for a row
+    /// with none).
+    fn row(&mut self, i: usize, sum: DVec2);
 }
 
-/// The touching pairs of a run of rows, packed: each pair, and its
-/// separation `(dx, dy)`, which [`normals`] turns into the unit normal,
-/// with the distance in `dist`.
-#[derive(Default)]
-pub(super) struct Packed {
-    pairs: Vec<Pair>,
-    dx: Vec<f64>,
-    dy: Vec<f64>,
-    dist: Vec<f64>,
-}
-
-impl Packed {
-    /// Room for `n` pairs.
-    fn reserve(&mut self, n: usize) {
-        if self.pairs.len() < n {
-            self.pairs.resize(n, Pair::default());
-            self.dx.resize(n, 0.0);
-            self.dy.resize(n, 0.0);
-            self.dist.resize(n, 0.0);
-        }
-    }
-
-    pub(super) fn heap_bytes(&self) -> usize {
-        self.pairs.capacity() * std::mem::size_of::<Pair>()
-            + (self.dx.capacity() + self.dy.capacity() + self.dist.capacity()) * 8
-    }
-}
-
-/// For each separation `(dx, dy)`: its length into `dist`, and the unit
-/// normal `(dx, dy) / dist` in its place. The square root and the division
-/// are a pair's slowest operations; here they run on two or four pairs at
-/// once (SSE2, or AVX where the processor has it), each lane the same
-/// operation as one at a time, so the same bits.
-fn normals(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
+/// The pair forces of the rows `rows`, a row at a time, partners
+/// ascending: `sink.pair(j, F)` for each touching pair, then
+/// `sink.row(i, sum)` (the sum starting at `0 + F`).
+///
+/// One pass with a branch on whether a pair touches, compiled for AVX
+/// where the processor has it (detected at run time): the same operations
+/// in the same order either way, so the same bits. In the three-operand
+/// AVX encoding this plain loop beat every branch-free arrangement of the
+/// same work in the SSE2 one (packing the touching pairs first, their
+/// normals in SIMD lanes, one loop over all rows): 1.2× on the MD hopper
+/// (BENCHMARKS.md).
+#[inline(always)]
+fn rows_forces<C: ?Sized + ContactLaw>(
+    contact: &C,
+    list: &NeighborList,
+    rows: std::ops::Range<usize>,
+    xv: (&[DVec2], &[DVec2]),
+    r: impl Radius,
+    image: &impl Fn(DVec2) -> DVec2,
+    sink: &mut impl PairSink,
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: the processor has AVX
-        unsafe { normals_avx(dx, dy, dist) };
-        return;
+        return unsafe { rows_forces_avx(contact, list, rows, xv, r, image, sink) };
     }
-    normals_here(dx, dy, dist);
+    rows_forces_here(contact, list, rows, xv, r, image, sink)
 }
 
-#[inline(always)]
-fn normals_here(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
-    for ((x, y), d) in dx.iter_mut().zip(dy.iter_mut()).zip(dist.iter_mut()) {
-        // DVec2::length_squared's order of operations
-        let r = (*x * *x + *y * *y).sqrt();
-        *d = r;
-        *x /= r;
-        *y /= r;
-    }
-}
-
-/// [`normals_here`] compiled for AVX.
+/// [`rows_forces_here`] compiled for AVX.
 ///
 /// # Safety
 /// The processor has AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn normals_avx(dx: &mut [f64], dy: &mut [f64], dist: &mut [f64]) {
-    normals_here(dx, dy, dist);
+unsafe fn rows_forces_avx<C: ?Sized + ContactLaw>(
+    contact: &C,
+    list: &NeighborList,
+    rows: std::ops::Range<usize>,
+    xv: (&[DVec2], &[DVec2]),
+    r: impl Radius,
+    image: &impl Fn(DVec2) -> DVec2,
+    sink: &mut impl PairSink,
+) {
+    rows_forces_here(contact, list, rows, xv, r, image, sink)
 }
 
-/// The pair forces of the rows `rows`: adds each row's sum to its entry of
-/// `row_sum` (which starts at row `rows.start`), and calls `each(j, F)` for
-/// every touching pair, rows ascending, partners ascending.
-///
-/// Three passes over the run of rows. First every entry is tested and the
-/// touching ones are packed into `packed`, with their separations, without
-/// a branch (about a third of a list's pairs are inside its skin but
-/// apart, and a branch on them mispredicts). Then the normals of all of
-/// them ([`normals`]), then their forces, in one loop over the whole run,
-/// not row by row: a loop per row would end on a mispredicted branch at
-/// each particle, and each throws away the pairs the processor had started
-/// (1.24× on the MD hopper; BENCHMARKS.md).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rows_forces<C: ?Sized + ContactLaw>(
+fn rows_forces_here<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
     rows: std::ops::Range<usize>,
     (x, v): (&[DVec2], &[DVec2]),
     r: impl Radius,
     image: &impl Fn(DVec2) -> DVec2,
-    packed: &mut Packed,
-    row_sum: &mut [DVec2],
-    mut each: impl FnMut(usize, DVec2),
+    sink: &mut impl PairSink,
 ) {
-    let first = rows.start;
-    let most = list.entries_of(rows.clone());
-    packed.reserve(most);
-    let Packed {
-        pairs,
-        dx,
-        dy,
-        dist,
-    } = packed;
-    let (pairs, dx, dy) = (&mut pairs[..most], &mut dx[..most], &mut dy[..most]);
     // The accesses below skip their bounds checks (12% of the MD step):
     // every entry of a list is below its number of rows, which `check`
     // asserts is at most the length of the arrays (NeighborList's
     // invariant: `build` takes the entries from the grid, a restored list
-    // is checked by `fits`); `m` counts kept entries.
-    let mut m = 0;
+    // is checked by `fits`).
     for i in rows {
         let row = list.of(i);
         debug_assert!(row.iter().all(|&j| (j as usize) < x.len()));
-        // SAFETY: i < rows <= x.len() = r.len() (`check`)
-        let (xi, ri) = unsafe { (*x.get_unchecked(i), r.of(i)) };
+        // SAFETY: i < rows <= x.len() = v.len() = r.len() (`check`)
+        let (xi, vi, ri) = unsafe { (*x.get_unchecked(i), *v.get_unchecked(i), r.of(i)) };
+        let mut sum = DVec2::ZERO;
         for &j in row {
-            // SAFETY: j < rows <= x.len() = r.len() (above)
-            let (xj, rj) = unsafe { (*x.get_unchecked(j as usize), r.of(j as usize)) };
+            let j = j as usize;
+            // SAFETY: j < rows <= x.len() = v.len() = r.len() (above)
+            let (xj, vj, rj) = unsafe { (*x.get_unchecked(j), *v.get_unchecked(j), r.of(j)) };
             let d = image(xi - xj);
-            // SAFETY: m is at most the entries seen before this one, so
-            // m < most = the arrays' length
-            unsafe {
-                *pairs.get_unchecked_mut(m) = Pair { i: i as u32, j };
-                *dx.get_unchecked_mut(m) = d.x;
-                *dy.get_unchecked_mut(m) = d.y;
+            let reach = ri + rj;
+            if touches(d, reach) {
+                let dist = d.length_squared().sqrt();
+                let normal = d / dist;
+                let fv =
+                    normal * contact.normal_force(reach - dist, reach, (vi - vj).dot(normal), 1.0);
+                sum += fv;
+                sink.pair(j, fv);
             }
-            // kept when it touches, overwritten by the next entry otherwise
-            m += touches(d, ri + rj) as usize;
         }
+        sink.row(i, sum);
     }
-    let (dx, dy, dist) = (&mut dx[..m], &mut dy[..m], &mut dist[..m]);
-    normals(dx, dy, dist);
-    // the running sum of the current row, in a register: `row_sum[i] +=`
-    // would wait on its own store at each pair of a row
-    let (mut sum, mut row) = (DVec2::ZERO, u32::MAX);
-    for (((&Pair { i, j }, &nx), &ny), &dist) in pairs[..m].iter().zip(&*dx).zip(&*dy).zip(&*dist) {
-        let normal = DVec2::new(nx, ny);
-        let (i, j) = (i as usize, j as usize);
-        // SAFETY: i, j < rows <= v.len() = r.len() (above)
-        let (dv, reach) = unsafe { (*v.get_unchecked(i) - *v.get_unchecked(j), r.of(i) + r.of(j)) };
-        let fv = normal * contact.normal_force(reach - dist, reach, dv.dot(normal), 1.0);
-        // 0 + F at a row's first pair, as `row_sum` starts at 0: the same
-        // sums in the same order (a mask, not a branch: rows end at random)
-        sum = restart_unless(sum, row == i as u32) + fv;
-        row = i as u32;
-        row_sum[i - first] = sum;
-        each(j, fv);
-    }
-}
-
-/// `v` when `keep`, else `+0` (bit masks: no branch).
-#[inline(always)]
-fn restart_unless(v: DVec2, keep: bool) -> DVec2 {
-    let mask = (keep as u64).wrapping_neg();
-    DVec2::new(
-        f64::from_bits(v.x.to_bits() & mask),
-        f64::from_bits(v.y.to_bits() & mask),
-    )
 }
 
 fn check(list: &NeighborList, d: Discs, force: &[DVec2]) {
@@ -262,55 +198,38 @@ macro_rules! specialised {
     };
 }
 
-/// Working arrays of [`add_pair_forces`], kept between steps.
-#[derive(Default)]
-pub(super) struct FlatScratch {
-    touching: Packed,
-    row_sum: Vec<DVec2>,
-}
-
-impl FlatScratch {
-    pub(super) fn heap_bytes(&self) -> usize {
-        self.touching.heap_bytes() + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
-    }
-}
-
 /// Adds the contact force of every touching pair of `list` to `force`
 /// (`+F` on `i`, `−F` on `j`), on this thread: every `−F` as it comes
-/// (rows ascending), then each row's sum.
+/// (rows ascending), and each row's sum after its last pair, when no later
+/// row adds to that particle (a row's partners come after it).
 pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
     contact: &C,
     list: &NeighborList,
     discs: Discs,
     periodic: Option<&Periodic>,
     force: &mut [DVec2],
-    s: &mut FlatScratch,
 ) {
+    /// Both sides added in place.
+    struct InPlace<'a>(&'a mut [DVec2]);
+    impl PairSink for InPlace<'_> {
+        #[inline(always)]
+        fn pair(&mut self, j: usize, f: DVec2) {
+            // SAFETY: j is an entry of the list, below rows <= force.len()
+            *unsafe { self.0.get_unchecked_mut(j) } -= f;
+        }
+        #[inline(always)]
+        fn row(&mut self, i: usize, sum: DVec2) {
+            // SAFETY: i < rows <= force.len()
+            *unsafe { self.0.get_unchecked_mut(i) } += sum;
+        }
+    }
     check(list, discs, force);
     let xv = (discs.x, discs.v);
-    let n = list.rows();
-    s.row_sum.clear();
-    s.row_sum.resize(n, DVec2::ZERO);
-    let (touching, row_sum) = (&mut s.touching, &mut s.row_sum[..]);
+    let rows = 0..list.rows();
+    let sink = &mut InPlace(force);
     specialised!(periodic, discs, |image, radius| {
-        rows_forces(
-            contact,
-            list,
-            0..n,
-            xv,
-            radius,
-            image,
-            touching,
-            row_sum,
-            |j, fv| {
-                // SAFETY: j is an entry of the list, below rows <= force.len()
-                *unsafe { force.get_unchecked_mut(j) } -= fv
-            },
-        )
+        rows_forces(contact, list, rows, xv, radius, image, sink)
     });
-    for (f, sum) in force.iter_mut().zip(row_sum.iter()) {
-        *f += *sum;
-    }
 }
 
 /// Working arrays of [`add_pair_forces_split`], kept between steps: for
@@ -321,8 +240,6 @@ pub(super) fn add_pair_forces<C: ?Sized + ContactLaw>(
 pub(super) struct SplitScratch {
     buckets: Vec<Vec<(u32, DVec2)>>,
     row_sum: Vec<DVec2>,
-    /// Each block of rows' touching pairs.
-    packed: Vec<Packed>,
 }
 
 impl SplitScratch {
@@ -334,7 +251,6 @@ impl SplitScratch {
             .sum::<usize>()
             + self.buckets.capacity() * std::mem::size_of::<Vec<(u32, DVec2)>>()
             + self.row_sum.capacity() * std::mem::size_of::<DVec2>()
-            + self.packed.iter().map(Packed::heap_bytes).sum::<usize>()
     }
 }
 
@@ -381,27 +297,37 @@ fn split<C: ?Sized + ContactLaw>(
     let blocks = n.div_ceil(per);
     s.buckets.resize_with(blocks * blocks, Vec::new);
     s.row_sum.resize(n, DVec2::ZERO);
-    s.packed.resize_with(blocks, Packed::default);
+    /// Each `−F` filed under its partner's block; each row's sum kept.
+    struct Filed<'a> {
+        files: &'a mut [Vec<(u32, DVec2)>],
+        sums: &'a mut [DVec2],
+        first: usize,
+        per: usize,
+    }
+    impl PairSink for Filed<'_> {
+        #[inline(always)]
+        fn pair(&mut self, j: usize, f: DVec2) {
+            self.files[j / self.per].push((j as u32, f));
+        }
+        #[inline(always)]
+        fn row(&mut self, i: usize, sum: DVec2) {
+            self.sums[i - self.first] = sum;
+        }
+    }
     s.buckets
         .par_chunks_mut(blocks.max(1))
         .zip(s.row_sum.par_chunks_mut(per))
-        .zip(s.packed.par_iter_mut())
         .enumerate()
-        .for_each(|(b, ((files, sums), packed))| {
+        .for_each(|(b, (files, sums))| {
             files.iter_mut().for_each(Vec::clear);
-            sums.fill(DVec2::ZERO);
-            let rows = b * per..b * per + sums.len();
-            rows_forces(
-                contact,
-                list,
-                rows,
-                xv,
-                radius,
-                image,
-                packed,
+            let (first, len) = (b * per, sums.len());
+            let sink = &mut Filed {
+                files,
                 sums,
-                |j, fv| files[j / per].push((j as u32, fv)),
-            );
+                first,
+                per,
+            };
+            rows_forces(contact, list, first..first + len, xv, radius, image, sink);
         });
     let (buckets, row_sum) = (&s.buckets, &s.row_sum);
     force.par_chunks_mut(per).enumerate().for_each(|(t, out)| {
@@ -421,54 +347,123 @@ fn split<C: ?Sized + ContactLaw>(
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use std::sync::Arc;
 
-    /// Separations of every size a contact has, and some it never has.
-    fn separations() -> (Vec<f64>, Vec<f64>) {
-        let scales = [1.0, 0.3, 1e-3, 1e-9, 7.5];
-        (0..1001)
-            .map(|k| {
-                let s = scales[k % scales.len()];
-                let a = ((k * 7919) % 1009) as f64 / 1009.0 - 0.5;
-                let b = ((k * 104_729) % 1013) as f64 / 1013.0 - 0.5;
-                (a * s, b * s)
-            })
-            .unzip()
+    use discflow_core::geometry::{Primitive, Surface};
+    use discflow_core::{Boundary, Particles, Scene, World};
+    use serde::{Deserialize, Serialize};
+
+    use super::*;
+    use crate::LinearSpringDashpot;
+
+    /// A floor far below: it only bounds the grid.
+    #[derive(Debug, Clone, Serialize, Deserialize)]
+    struct PairTestFloor;
+
+    #[typetag::serde]
+    impl Boundary for PairTestFloor {
+        fn surface(&self, p: DVec2) -> Surface {
+            self.primitives().unwrap()[0].surface(p)
+        }
+        fn primitives(&self) -> Option<Vec<Primitive>> {
+            Some(vec![Primitive::segment(
+                DVec2::new(-30.0, -5.0),
+                DVec2::new(30.0, -5.0),
+            )])
+        }
     }
 
-    #[test]
-    fn the_normals_are_those_of_one_pair_at_a_time_bit_for_bit() {
-        let (mut dx, mut dy) = separations();
-        let (x0, y0) = (dx.clone(), dy.clone());
-        let mut dist = vec![0.0; dx.len()];
-        normals(&mut dx, &mut dy, &mut dist);
-        for k in 0..dx.len() {
-            let d = DVec2::new(x0[k], y0[k]);
-            let r = d.length_squared().sqrt();
-            let n = d / r;
-            assert_eq!(
-                (dist[k].to_bits(), dx[k].to_bits(), dy[k].to_bits()),
-                (r.to_bits(), n.x.to_bits(), n.y.to_bits()),
-                "separation {d}"
-            );
+    /// 900 discs of two sizes on a jittered lattice of spacing 0.9, so
+    /// most neighbours overlap, some sit inside the skin apart, and a few
+    /// are at the same place; velocities of both signs.
+    fn pile() -> World {
+        let n = 900;
+        let d: Vec<f64> = (0..n).map(|i| if i % 3 == 0 { 1.4 } else { 1.0 }).collect();
+        let m: Vec<f64> = d.iter().map(|d| d * d).collect();
+        let scene = Scene::new(vec![Box::new(PairTestFloor)], 1.0, 1.4, 1.7).unwrap();
+        let mut w = World::new(Arc::new(scene), Particles::new(d, m, vec![0; n]));
+        let jitter = |k: usize, s: u64| ((k as u64 * s) % 1009) as f64 / 1009.0 - 0.5;
+        for i in 0..n {
+            let at = DVec2::new((i % 30) as f64 * 0.9, (i / 30) as f64 * 0.9);
+            let p = if i % 97 == 5 {
+                w.position(i - 1)
+            } else {
+                at + 0.4 * DVec2::new(jitter(i, 7919), jitter(i, 104_729))
+            };
+            w.activate(i, p);
+            w.particles_mut().velocity[i] = 0.1 * DVec2::new(jitter(i, 31), jitter(i, 57));
+        }
+        w
+    }
+
+    /// Every call a sink gets, as bits.
+    #[derive(Default, PartialEq, Debug)]
+    struct Record(Vec<(bool, usize, u64, u64)>);
+
+    impl PairSink for Record {
+        fn pair(&mut self, j: usize, f: DVec2) {
+            self.0.push((true, j, f.x.to_bits(), f.y.to_bits()));
+        }
+        fn row(&mut self, i: usize, sum: DVec2) {
+            self.0.push((false, i, sum.x.to_bits(), sum.y.to_bits()));
         }
     }
 
     #[test]
-    fn the_avx_normals_are_the_plain_ones_bit_for_bit() {
+    fn the_avx_pair_loop_makes_the_calls_of_the_plain_one_bit_for_bit() {
+        let mut world = pile();
+        let mut list = NeighborList::new(0.3);
+        list.build(&mut world, false);
+        let p = world.particles();
+        let contact = LinearSpringDashpot {
+            stiffness: 1.0,
+            damping: 0.5,
+        };
+        let (xv, rows, image) = ((&p.position[..], &p.velocity[..]), 0..list.rows(), &|d| d);
+        let mut plain = Record::default();
+        rows_forces_here(
+            &contact,
+            &list,
+            rows.clone(),
+            xv,
+            &p.radius[..],
+            image,
+            &mut plain,
+        );
+        let pairs = plain.0.iter().filter(|c| c.0).count();
+        assert!(
+            pairs > 1000,
+            "only {pairs} touching pairs: the test proves little"
+        );
+        assert_eq!(plain.0.len() - pairs, list.rows(), "one sum a row");
+        let mut same = Record::default();
+        rows_forces_here(
+            &contact,
+            &list,
+            rows.clone(),
+            xv,
+            Same(0.5),
+            image,
+            &mut same,
+        );
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
-            let (mut ax, mut ay) = separations();
-            let (mut bx, mut by) = (ax.clone(), ay.clone());
-            let (mut ad, mut bd) = (vec![0.0; ax.len()], vec![0.0; ax.len()]);
+            let (mut avx, mut avx_same) = (Record::default(), Record::default());
             // SAFETY: the processor has AVX
-            unsafe { normals_avx(&mut ax, &mut ay, &mut ad) };
-            normals_here(&mut bx, &mut by, &mut bd);
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(
-                (bits(&ax), bits(&ay), bits(&ad)),
-                (bits(&bx), bits(&by), bits(&bd))
-            );
+            unsafe {
+                rows_forces_avx(
+                    &contact,
+                    &list,
+                    rows.clone(),
+                    xv,
+                    &p.radius[..],
+                    image,
+                    &mut avx,
+                );
+                rows_forces_avx(&contact, &list, rows, xv, Same(0.5), image, &mut avx_same);
+            }
+            assert_eq!(avx, plain);
+            assert_eq!(avx_same, same);
         }
     }
 }
