@@ -454,3 +454,31 @@ def test_the_mixture_ratio_falls_back_to_the_obstacle_hypothesis_reference(tmp_p
     assert number.startswith("ratio 1.444 ± 0.002")
     assert verdict == "not reproduced"
     assert where == f"{md.MD_ROUND}/, {md.MD_BI_REF}/"
+
+
+def test_an_md_point_bimodal_across_seeds_is_marked_and_its_seeds_listed(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    jo = 0.52
+    heights = [11.0, 12.0, 12.5, 13.0, 14.0]
+    points = [md_point(h * md.D_LARGE, r, jo) for h, r in zip(heights, [0.62, 0.75, 0.81, 0.75, 0.77])]
+    # at 12.5 five seeds flow at 0.83 and one at 0.74, as at 12 and 13
+    peak = points[2]
+    peak["replicas"] = [{"egress": 8600, "flow_rate": 0.83 * jo, "clogged": False} for _ in range(5)]
+    peak["replicas"].append({"egress": 7700, "flow_rate": 0.74 * jo, "clogged": False})
+    peak["normalized"]["stderr"] = 0.015
+    write_md(tmp_path / md.MD_BI, points, jo)
+    validation_at(tmp_path)
+    table = md.md_table(folders.study(md.MD_BI), md.D_LARGE)
+    assert "| 12.5 | 0.4212 ± 0.0010 | 0.810 ± 0.015 ‡ | 0/6 |" in table
+    assert "| 12 | 0.3900 ± 0.0010 | 0.750 ± 0.002 | 0/6 |" in table
+    assert table.endswith("- H/d = 12.5 (dispersion 16): 0.83, 0.83, 0.83, 0.83, 0.83, 0.74")
+    ((claim, number, verdict),) = md.md_peak_claims(md.MD_BI, "bidisperse", md.D_LARGE, (11.4, 11.4))
+    assert number == (
+        "local max 0.810 ± 0.015 at 12.5 (bimodal across seeds, each replica: "
+        "0.83, 0.83, 0.83, 0.83, 0.83, 0.74); falls after it"
+    )
+    assert verdict == "shape reproduced, place not"
+    # a steady point is neither marked nor listed
+    steady = md.md_table(folders.study(md.MD_BI), md.D_LARGE).split("\n\n")[0]
+    assert steady.count("‡") == 1

@@ -8,7 +8,7 @@ import math
 
 from .curve import HEIGHT, Curve, companion, crossing, local_peak
 from .folders import Study, block_of, folder, study
-from .stats import Z_ONE, fmt, mean_se, z_diff
+from .stats import DISPERSED, Z_ONE, dispersed_line, dispersed_list, dispersion, fmt, mean_se, mark, z_diff
 
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
 # the gravity that gives the paper's J_o (g = 8e-7), and its dt check
@@ -35,17 +35,23 @@ def md_table(s: Study, scale: float = 1.0) -> str:
     has_ji = any(companion(p) for p in s.summary["points"])
     head = "| H/d | `J_a` | `J_a/J_o` | clogged |" + (" `J_i/J_o` |" if has_ji else "")
     rows = [head, "|---|---|---|---|" + ("---|" if has_ji else "")]
-    for p in sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT]):
+    points = sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT])
+    for p in points:
         line = (
             f"| {p['params'][HEIGHT] / scale:.4g} | {fmt(*mean_se(p, 'flow_rate'), digits=4)} | "
-            f"{fmt(*mean_se(p, 'normalized'))} | {p['clogged']}/{p['runs']} |"
+            f"{fmt(*mean_se(p, 'normalized'))}{mark(p)} | {p['clogged']}/{p['runs']} |"
         )
         if has_ji:
             c = companion(p)
             line += f" {fmt(*mean_se(c, 'normalized')) if c else '—'} |"
         rows.append(line)
     ref = s.summary["references"][0]
-    return "\n".join(rows) + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per time unit."
+    jo = mean_se(ref, "flow_rate")
+    table = "\n".join(rows) + f"\n\n`J_o = {fmt(*jo, digits=5)}` per time unit."
+    dispersed = [dispersed_line(f"H/d = {p['params'][HEIGHT] / scale:.4g}", p, jo[0]) for p in points]
+    if any(dispersed):
+        table += "\n\n" + dispersed_list(dispersed, "`J_a/J_o`")
+    return table
 
 
 def md_dt_table(s: Study) -> str:
@@ -163,10 +169,16 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
     local = local_pk is not None
     below = (r[0] - 1) / r[1] < -Z_ONE
     place = where[0] - 0.5 <= h <= where[1] + 0.5
+    jo = mean_se(s.summary["references"][0], "flow_rate")[0]
+    seeds = ""
+    if dispersion(pk) > DISPERSED:
+        # a standard error does not describe two modes: the replicas do
+        values = ", ".join(f"{x['flow_rate'] / jo:.2f}" for x in pk["replicas"] if not x["clogged"])
+        seeds = f" (bimodal across seeds, each replica: {values})"
     return [
         (
             f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}",
-            f"{'local max' if local else 'max'} {fmt(*r)} at {h:.3g}; "
+            f"{'local max' if local else 'max'} {fmt(*r)} at {h:.3g}{seeds}; "
             + ("falls after it" if local else "no significant fall after it"),
             "reproduced" if local and below and place else ("shape reproduced, place not" if local and below else "not reproduced"),
         )
