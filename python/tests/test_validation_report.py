@@ -482,3 +482,42 @@ def test_an_md_point_bimodal_across_seeds_is_marked_and_its_seeds_listed(tmp_pat
     # a steady point is neither marked nor listed
     steady = md.md_table(folders.study(md.MD_BI), md.D_LARGE).split("\n\n")[0]
     assert steady.count("‡") == 1
+
+
+def test_the_mixture_peak_on_the_finer_grid_holds_only_above_both_neighbours(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    jo = 0.52
+    write_md(tmp_path / md.MD_BI_FINE, [md_point(h * md.D_LARGE, r, jo) for h, r in ((12.25, 0.79), (12.5, 0.82), (12.75, 0.75))], jo)
+    validation_at(tmp_path)
+    claim, number, verdict, where = md.fine_peak_claim(folders.study(md.MD_BI_FINE))
+    assert claim == "(our check) the mixture's local peak stands between H/d_l = 12.25 and 12.75"
+    assert number == (
+        "0.790 ± 0.002 at 12.25; 0.820 ± 0.002 at 12.5; 0.750 ± 0.002 at 12.75; "
+        "the middle above its neighbours by +10.6 and +24.7 SE"
+    )
+    assert (verdict, where) == ("holds", "md-bidisperse-fine/")
+    # a middle no higher than one neighbour: no peak between them
+    flat = tmp_path / "flat"
+    write_md(flat / md.MD_BI_FINE, [md_point(h * md.D_LARGE, r, jo) for h, r in ((12.25, 0.82), (12.5, 0.82), (12.75, 0.75))], jo)
+    validation_at(flat)
+    assert md.fine_peak_claim(folders.study(md.MD_BI_FINE))[2] == "does not hold"
+
+
+def test_a_bimodal_peak_on_the_finer_grid_is_judged_seed_by_seed(tmp_path, validation_at):
+    from reporting import md_appendix as md
+
+    jo = 0.52
+    points = [md_point(h * md.D_LARGE, r, jo) for h, r in ((12.25, 0.79), (12.5, 0.80), (12.75, 0.75))]
+    # four seeds flow at 0.82, two at 0.745, below the lower neighbour's 0.79
+    points[1]["replicas"] = [
+        {"egress": e, "flow_rate": r * jo, "clogged": False} for e, r in [(8530, 0.82)] * 4 + [(7750, 0.745)] * 2
+    ]
+    write_md(tmp_path / md.MD_BI_FINE, points, jo)
+    validation_at(tmp_path)
+    _, number, verdict, _ = md.fine_peak_claim(folders.study(md.MD_BI_FINE))
+    assert number.endswith(
+        "0.800 ± 0.002 at 12.5 (bimodal, each seed: 0.82, 0.82, 0.82, 0.82, 0.74, 0.74); 0.750 ± 0.002 at 12.75; "
+        "4 of 6 seeds of the middle above every seed of both neighbours"
+    )
+    assert verdict == "holds in 4 of 6 seeds"

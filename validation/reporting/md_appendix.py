@@ -11,6 +11,8 @@ from .folders import Study, block_of, folder, study
 from .stats import DISPERSED, Z_ONE, dispersed_line, dispersed_list, dispersion, fmt, mean_se, mark, z_diff
 
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
+# the mixture's narrow peak again, on a finer grid around it
+MD_BI_FINE = "md-bidisperse-fine"
 # the gravity that gives the paper's J_o (g = 8e-7), and its dt check
 MD_WEAK, MD_WEAK_DT = "md-weak-gravity", "md-weak-gravity-dt"
 # whether the hopper is steady there, under SPEC's ShiftUp and under
@@ -217,6 +219,45 @@ def peak_rows(name: str, what: str, scale: float, where: tuple[float, float]) ->
     return [(*claim, name) for claim in md_peak_claims(name, what, scale, where)]
 
 
+def fine_peak_claim(s: Study) -> Claim:
+    """Whether the mixture's peak stands on the finer grid: its middle
+    height above both neighbours, each seed's value given where the seeds
+    split into two modes."""
+    jo = mean_se(s.summary["references"][0], "flow_rate")[0]
+    pts = sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT])
+
+    def value(p: dict) -> str:
+        text = f"{fmt(*mean_se(p, 'normalized'))} at {p['params'][HEIGHT] / D_LARGE:g}"
+        if dispersion(p) > DISPERSED:
+            seeds = ", ".join(f"{x['flow_rate'] / jo:.2f}" for x in p["replicas"] if not x["clogged"])
+            text += f" (bimodal, each seed: {seeds})"
+        return text
+
+    lo, mid, hi = pts[0], pts[len(pts) // 2], pts[-1]
+    claim = (
+        f"(our check) the mixture's local peak stands between H/d_l = {lo['params'][HEIGHT] / D_LARGE:g} "
+        f"and {hi['params'][HEIGHT] / D_LARGE:g}"
+    )
+    values = "; ".join(value(p) for p in pts)
+    if dispersion(mid) > DISPERSED:
+        # two modes: a mean says neither; count the seeds of the middle
+        # height that flow faster than every seed of both neighbours
+        flows = lambda p: [x["flow_rate"] for x in p["replicas"] if not x["clogged"]]  # noqa: E731
+        top = max(flows(lo) + flows(hi))
+        above, n = sum(f > top for f in flows(mid)), len(flows(mid))
+        verdict = "holds" if above == n else ("does not hold" if above == 0 else f"holds in {above} of {n} seeds")
+        return claim, values + f"; {above} of {n} seeds of the middle above every seed of both neighbours", verdict, f"{MD_BI_FINE}/"
+    # J_o is common to the three: compare J_a
+    rise = z_diff(mean_se(mid, "flow_rate"), mean_se(lo, "flow_rate"))
+    fall = z_diff(mean_se(mid, "flow_rate"), mean_se(hi, "flow_rate"))
+    return (
+        claim,
+        values + f"; the middle above its neighbours by {rise:+.1f} and {fall:+.1f} SE",
+        "holds" if rise > Z_ONE and fall > Z_ONE else "does not hold",
+        f"{MD_BI_FINE}/",
+    )
+
+
 def by_height(first: list[dict], second: list[dict]) -> list[tuple[float, tuple[float, float], tuple[float, float]]]:
     """`J_a/J_o` (mean, SE) of two curves at the heights both ran, ascending."""
     at = {p["params"][HEIGHT]: p for p in first}
@@ -332,6 +373,9 @@ def md_claims() -> list[Claim]:
     out += peak_rows(MD_ROUND, "mono, round obstacle", 1.0, (12, 12))
     out += peak_rows(MD_FLAT, "mono, flat obstacle", 1.0, (11, 12))
     out += peak_rows(MD_BI, "bidisperse, round obstacle (H/d_l)", D_LARGE, (11.4, 11.4))
+    fine = study(MD_BI_FINE)
+    if fine:
+        out.append(fine_peak_claim(fine))
     r, f, w, b = study(MD_ROUND), study(MD_FLAT), study(MD_WEAK), study(MD_BI)
     if r and f:
         out.append(round_against_flat(r, f))
@@ -412,5 +456,6 @@ BLOCKS = {
     "md-round": lambda: block_of(MD_ROUND, md_table),
     "md-flat": lambda: block_of(MD_FLAT, md_table),
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
+    "md-bidisperse-fine": lambda: block_of(MD_BI_FINE, lambda s: md_table(s, D_LARGE)),
     "md-hypotheses": block_md_hypotheses,
 }
