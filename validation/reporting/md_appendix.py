@@ -8,7 +8,7 @@ import math
 
 from .curve import HEIGHT, Curve, companion, crossing, local_peak
 from .folders import Study, block_of, folder, study
-from .stats import DISPERSED, Z_ONE, dispersed_line, dispersed_list, dispersion, fmt, mean_se, mark, z_diff
+from .stats import DISPERSED, Z_ONE, dispersed_line, dispersed_list, dispersion, fmt, mean_se, mark, seed_values, z_diff
 
 MD_DT, MD_ROUND, MD_FLAT, MD_BI = "md-dt-independence", "md-mono-round", "md-mono-flat", "md-bidisperse-round"
 # the mixture's narrow peak again, on a finer grid around it
@@ -175,8 +175,7 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
     seeds = ""
     if dispersion(pk) > DISPERSED:
         # a standard error does not describe two modes: the replicas do
-        values = ", ".join(f"{x['flow_rate'] / jo:.2f}" for x in pk["replicas"] if not x["clogged"])
-        seeds = f" (bimodal across seeds, each replica: {values})"
+        seeds = f" (bimodal across seeds, each replica: {seed_values(pk, jo)})"
     return [
         (
             f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}",
@@ -229,8 +228,7 @@ def fine_peak_claim(s: Study) -> Claim:
     def value(p: dict) -> str:
         text = f"{fmt(*mean_se(p, 'normalized'))} at {p['params'][HEIGHT] / D_LARGE:g}"
         if dispersion(p) > DISPERSED:
-            seeds = ", ".join(f"{x['flow_rate'] / jo:.2f}" for x in p["replicas"] if not x["clogged"])
-            text += f" (bimodal, each seed: {seeds})"
+            text += f" (bimodal, each seed: {seed_values(p, jo)})"
         return text
 
     lo, mid, hi = pts[0], pts[len(pts) // 2], pts[-1]
@@ -242,7 +240,9 @@ def fine_peak_claim(s: Study) -> Claim:
     if dispersion(mid) > DISPERSED:
         # two modes: a mean says neither; count the seeds of the middle
         # height that flow faster than every seed of both neighbours
-        flows = lambda p: [x["flow_rate"] for x in p["replicas"] if not x["clogged"]]  # noqa: E731
+        def flows(p: dict) -> list[float]:
+            return [x["flow_rate"] for x in p["replicas"] if not x["clogged"]]
+
         top = max(flows(lo) + flows(hi))
         above, n = sum(f > top for f in flows(mid)), len(flows(mid))
         verdict = "holds" if above == n else ("does not hold" if above == 0 else f"holds in {above} of {n} seeds")

@@ -59,14 +59,18 @@ def mark(point: dict) -> str:
     return " ‡" if dispersion(point) > DISPERSED else ""
 
 
+def seed_values(point: dict, jo: float) -> str:
+    """Each flowing replica's flow over `jo`, in replica order."""
+    return ", ".join(f"{r['flow_rate'] / jo:.2f}" for r in point["replicas"] if not r["clogged"])
+
+
 def dispersed_line(label: str, point: dict, jo: float) -> str | None:
     """A list item of an over-dispersed point's flowing replicas, each as
     its flow over `jo`; None for a point that is not over-dispersed."""
     d = dispersion(point)
     if not d > DISPERSED:
         return None
-    values = ", ".join(f"{r['flow_rate'] / jo:.2f}" for r in point["replicas"] if not r["clogged"])
-    return f"- {label} (dispersion {d:.0f}): {values}"
+    return f"- {label} (dispersion {d:.0f}): {seed_values(point, jo)}"
 
 
 def dispersed_list(lines: list[str | None], what: str) -> str:
