@@ -75,7 +75,7 @@ def test_verdicts_follow_the_numbers(tmp_path, validation_at):
     # the point where half the replicas clogged is shown but not used
     table = fig3.block_fig3()
     assert "| 12 | 0.900 ± 0.002 | — (4/8 clogged) |" in table, table
-    assert "- α = 0.439, H/d = 12: 4/8 clogged; `J_a/J_o` 0.800 without them, 0.800 with them (not used: most clogged)" in table
+    assert "- α = 0.439, H/d = 12: 4/8 clogged; 0.800 without them, 0.800 with them (not used: most clogged)" in table
     # J_o = 0.05: 20 cycles per disc out, and 10,000 cycles are 500 of them
     assert "| 0.128 | 0.05000 | 20 | 500 |" in table, table
 
@@ -92,7 +92,7 @@ def test_verdicts_follow_the_numbers(tmp_path, validation_at):
     validation_at(tmp_path / "one")
     verdicts = fig3.fig3_verdicts(fig3.fig3_curves(folders.study(fig3.FIG3)))
     assert [v for c, _, v in verdicts if c.startswith("α = 0.128")] == [
-        "the peak is reproduced, above 1 is not (at 1 within 2 SE)"
+        "a peak, at 1 within 2 SE (not above it)"
     ]
 
 
@@ -208,7 +208,7 @@ def test_the_md_claims_follow_the_numbers(tmp_path, validation_at):
     claims = {c: (n, v) for c, n, v, _ in md.md_claims()}
     assert claims["(our check) MD `J_o` at g = 1e-4 does not depend on `dt` up to 0.01"][1] == "holds"
     assert claims["MD, mono, round obstacle: a local peak below 1 at H/d ≈ 12"][1] == "reproduced"
-    assert claims["MD, bidisperse, round obstacle (H/d_l): a local peak below 1 at H/d ≈ 11.4"][1] == "shape reproduced, place not"
+    assert claims["MD, bidisperse, round obstacle (H/d_l): a local peak below 1 at H/d ≈ 11.4"][1] == "the shape holds, not the place"
     assert claims["MD: the round obstacle blocks less than the flat one"][1] == "reproduced"
     assert claims["MD: `J_o` ≈ 0.0319 per time unit (monodisperse), at SPEC's g = 1e-4"][1] == "reproduced"
     assert claims["MD: the mixture's `J_o` is 27% above the monodisperse one"][1] == "reproduced"
@@ -217,6 +217,14 @@ def test_the_md_claims_follow_the_numbers(tmp_path, validation_at):
     assert claims["(hypothesis) the paper's H is measured to the obstacle's lower edge"][1] == "rejected"
     # not run: a row that says so, no verdict
     assert claims["MD, mono, round obstacle, at g = 8e-7: a local peak below 1 at H/d ≈ 12"] == ("not run yet", "—")
+    # the ratio's table gives the same number as the claim, from the same runs
+    table = md.block_md_ratio()
+    assert "**1.270 ± 0.002** (+0.0 SE from 1.27)" in table, table
+    assert "hypotheses' reference runs" not in table
+    write_md(tmp_path / md.MD_BI_REF, [], 1.3 * jo)
+    other = md.block_md_ratio().splitlines()[-1]
+    assert other.startswith("- `md-hyp-bidisperse-obstacle-small-units/` (SPEC's mixture, 4 other seeds)"), other
+    assert other.endswith("+16.5 SE from the mixture's; ratio 1.300"), other
 
 
 def ccdf_point(height, tail, hits, se=0.0002):
@@ -271,7 +279,7 @@ def test_the_ccdf_verdicts_follow_the_tails(tmp_path, validation_at):
     write_study(tmp_path / "crossing" / ccdf.FIG5B, points)
     validation_at(tmp_path / "crossing")
     rise = ccdf.ccdf_verdicts(folders.study(ccdf.FIG5B), 0.439)[1]
-    assert rise[2] == "reproduced at τ = 50 only", rise
+    assert rise[2] == "holds at τ = 50 only", rise
     validation_at(tmp_path)
     assert ccdf.hit_verdict(a, b)[2] == "reproduced"
     assert ccdf.hit_verdict(b, a)[2] == "not reproduced"
@@ -327,8 +335,8 @@ def test_the_differences_list_every_claim_that_is_not_an_agreement(monkeypatch):
     listed = document.block_differences().splitlines()
     assert listed == [
         "- the fraction is under 1%: **not reproduced** (1.6% ± 0.1%; `b/`)",
-        "- the peak is above 1: **the peak is reproduced, above 1 is not** (1.01 ± 0.01; `c/`)",
-        "- the tail falls: **reproduced at τ = 50 only** (τ = 50: -3 SE; τ = 100: -1 SE; `g/`)",
+        "- the peak is above 1: **not reproduced: the peak is reproduced, above 1 is not** (1.01 ± 0.01; `c/`)",
+        "- the tail falls: **not reproduced: reproduced at τ = 50 only** (τ = 50: -3 SE; τ = 100: -1 SE; `g/`)",
         "- (our check) J_o does not depend on dt: **does not hold** (+4.1 SE; `i/`)",
     ]
     monkeypatch.setattr(document, "PARTS", [])
@@ -351,6 +359,14 @@ def test_the_ji_table_lists_the_replicas_of_a_bimodal_point(tmp_path, validation
     assert "| 13 | 1.300 ± 0.060 | 0/8 | 1.300 ± 0.060 ‡ | 0/8 |" in table
     assert "| 12 | 1.200 ± 0.004 | 0/8 | 1.200 ± 0.004 | 0/8 |" in table
     assert table.endswith("- `J_i/J_o`, H/d = 13 (dispersion 87): 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 1.30, 0.80")
+    assert "No replica clogged." in table
+    # a cut hopper where one replica clogged: both means stated, the point kept
+    cut[-1] = {"egress": 100, "flow_rate": 0.001, "clogged": True}
+    split["companions"]["cut"]["clogged"] = 1
+    write_study(tmp_path / "clog" / fig4a5a.FIG4A, [steady, split])
+    validation_at(tmp_path / "clog")
+    table = fig4a5a.ji_table(folders.study(fig4a5a.FIG4A))
+    assert "- `J_i/J_o`, H/d = 13: 1/8 clogged; 1.300 without them, 1.140 with them\n" in table, table
 
 
 def test_a_local_peak_is_found_where_the_curve_rises_again_later():
@@ -478,7 +494,7 @@ def test_an_md_point_bimodal_across_seeds_is_marked_and_its_seeds_listed(tmp_pat
         "local max 0.810 ± 0.015 at 12.5 (bimodal across seeds, each replica: "
         "0.83, 0.83, 0.83, 0.83, 0.83, 0.74); falls after it"
     )
-    assert verdict == "shape reproduced, place not"
+    assert verdict == "the shape holds, not the place"
     # a steady point is neither marked nor listed
     steady = md.md_table(folders.study(md.MD_BI), md.D_LARGE).split("\n\n")[0]
     assert steady.count("‡") == 1
@@ -521,3 +537,21 @@ def test_a_bimodal_peak_on_the_finer_grid_is_judged_seed_by_seed(tmp_path, valid
         "4 of 6 seeds of the middle above every seed of both neighbours"
     )
     assert verdict == "holds in 4 of 6 seeds"
+
+
+def test_the_multi_egress_table_compares_with_independent_egress(tmp_path, validation_at):
+    import math
+
+    from reporting import multi_egress
+
+    # Poisson: P(>= 2) / P(>= 1), about J/2 for a small rate
+    j = 0.045
+    assert abs(multi_egress.poisson_multi(j) - (1 - math.exp(-j) * (1 + j)) / (1 - math.exp(-j))) < 1e-15
+    assert abs(multi_egress.poisson_multi(j) / (j / 2) - 1) < 0.02
+    # 180 of 10,000 egress cycles had several discs, at J = 0.045 (2.23% expected)
+    p = point(0.333, 13.5, 1.0, 0.01, jo=j)
+    p["observers"] = {"EgressIntervals": {"multi_egress_events": 180, "events": 10000}}
+    write_study(tmp_path / multi_egress.MULTI, [p])
+    validation_at(tmp_path)
+    table = multi_egress.multi_table(folders.study(multi_egress.MULTI))
+    assert table.splitlines()[-1] == "| 0.333 | H/d = 13.5 | 10000 | 180 | 1.80% ± 0.13% | 2.23% | -3.3 |", table

@@ -155,6 +155,28 @@ pub struct CompanionSummary {
     pub replicas: Vec<ReplicaBrief>,
 }
 
+/// Whether at least half of a point's `runs` replicas clogged: its mean is
+/// then that of the few that flowed, biased towards them, so figures leave
+/// it off the curve (its replicas stay drawn) and VALIDATION.md's report
+/// does not use it.
+pub fn mostly_clogged(runs: u32, clogged: u32) -> bool {
+    2 * clogged >= runs
+}
+
+impl CompanionSummary {
+    /// [`mostly_clogged`] for this companion.
+    pub fn mostly_clogged(&self) -> bool {
+        mostly_clogged(self.runs, self.clogged)
+    }
+}
+
+impl PointSummary {
+    /// [`mostly_clogged`] for this point.
+    pub fn mostly_clogged(&self) -> bool {
+        mostly_clogged(self.runs, self.clogged)
+    }
+}
+
 /// One sweep point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PointSummary {
@@ -356,6 +378,17 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_point_is_mostly_clogged_from_half_its_replicas_on() {
+        // the rule of VALIDATION.md's report (`most_clogged`): 4 of 8 is
+        // too many to trust the 4 that flowed, 3 of 8 is not
+        assert!(mostly_clogged(8, 4));
+        assert!(mostly_clogged(8, 8));
+        assert!(!mostly_clogged(8, 3));
+        assert!(!mostly_clogged(45, 22));
+        assert!(mostly_clogged(45, 23));
+    }
 
     #[test]
     fn ratio_propagates_both_errors() {

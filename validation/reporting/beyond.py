@@ -27,8 +27,17 @@ def missing(name: str, file: str) -> str:
     return f"*`validation/{name}/{file}` is missing: see `validation/{name}/README.md` for the command.*"
 
 
+# The README's first line of provenance: "Run on DATE with the code of …
+# COMMIT" (the commit that ran it, or the one that adds the folder).
+RUN_ON = re.compile(r"Run on (\d{4}-\d\d-\d\d) with the code of\D*?\b([0-9a-f]{7,40})\b", re.S)
+
+
 def source(name: str, *files: str) -> str:
-    return f"From `validation/{name}/` ({', '.join(f'`{f}`' for f in files)}; the folder's README has the command and the date)."
+    listed = ", ".join(f"`{f}`" for f in files)
+    readme = folder(name) / "README.md"
+    m = RUN_ON.search(readme.read_text()) if readme.is_file() else None
+    when = f"run on {m.group(1)} at commit {m.group(2)}" if m else "the README has no date and commit"
+    return f"From `validation/{name}/` ({listed}; {when}; the folder's README has the command)."
 
 
 # ---------------------------------------------------------------- fields

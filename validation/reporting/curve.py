@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from .stats import Z_MANY, mean_se, z_diff
+from .stats import Z_MANY, mean_se, most_clogged, z_diff
 
 HEIGHT = "boundaries.1.height"
 ALPHA = "model.proposal.alpha"
@@ -21,7 +21,7 @@ class Curve:
 
     def usable(self) -> list[dict]:
         """Points where most replicas flowed: the ones verdicts use."""
-        return [p for p in self.points if p["runs"] - p["clogged"] > p["runs"] / 2]
+        return [p for p in self.points if not most_clogged(p)]
 
     def peak(self, lo: float = 12.5, hi: float = 15.0) -> dict | None:
         """The largest `J_a/J_o` between heights `lo` and `hi`."""

@@ -18,20 +18,44 @@ PARTS = [fig1b2, fig3, fig4a5a, fig4b5b6, multi_egress, md_appendix, beyond, eos
 DOCUMENT = ROOT / "VALIDATION.md"
 
 
-def block_claims() -> str:
-    """The table that opens VALIDATION.md: each part's claims, in order."""
-    rows = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
+# Rows that are not the paper's claims, each with its own words for a
+# verdict: our own checks (holds / does not hold), the engine's external
+# checks (agrees / differs) and the hypotheses (rejected / supported).
+OUR_CHECK, NOT_CLAIMS = "(our check)", ("(external check)", "(hypothesis)")
+# The three verdicts a claim of the paper gets.
+VERDICTS = ("reproduced", "not reproduced", "not testable")
+
+
+def paper_verdict(claim: str, verdict: str) -> str:
+    """One of the three verdicts for a claim of the paper: "reproduced"
+    only when all of it holds; any other finding is "not reproduced",
+    with what does hold after a colon. Other rows keep their words."""
+    if claim.startswith((OUR_CHECK, *NOT_CLAIMS)) or verdict == "—":
+        return verdict
+    if verdict == "reproduced" or verdict.startswith(VERDICTS[1:]):
+        return verdict
+    return f"not reproduced: {verdict}"
+
+
+def claim_table_rows() -> list[tuple[str, str, str, str]]:
+    """Each part's claims, in order, as (claim, number, verdict, folder),
+    the verdict as [`paper_verdict`] words it."""
+    rows = []
     for part in PARTS:
-        rows += part.claims()
-    return "\n".join(rows)
+        for row in part.claims():
+            claim, number, verdict, where = row.strip("| ").split(" | ")
+            rows.append((claim, number, paper_verdict(claim, verdict), where))
+    return rows
+
+
+def block_claims() -> str:
+    """The table that opens VALIDATION.md."""
+    head = ["| the paper says | discflow | verdict | folder |", "|---|---|---|---|"]
+    return "\n".join(head + [f"| {' | '.join(row)} |" for row in claim_table_rows()])
 
 
 # Verdicts that need no explaining in "Where we differ from the paper".
-# (whole verdicts: "reproduced at τ = 50 only" is a difference)
 AGREEING = ("reproduced", "agrees", "holds", "—")
-# Rows that are not the paper's claims: the engine's external checks have
-# their own section, and a hypothesis is an explanation, not a claim.
-NOT_CLAIMS = ("(external check)", "(hypothesis)")
 
 
 def block_differences() -> str:
@@ -39,13 +63,11 @@ def block_differences() -> str:
     that explains them, so that it cannot leave one out. (The external
     checks of the engine have their own section; our own checks are
     listed when they fail, the hypotheses never.)"""
-    items = []
-    for part in PARTS:
-        for row in part.claims():
-            claim, number, verdict, where = row.strip("| ").split(" | ")
-            agrees = verdict in AGREEING or verdict.startswith("not testable")
-            if not agrees and not claim.startswith(NOT_CLAIMS):
-                items.append(f"- {claim}: **{verdict}** ({number}; {where})")
+    items = [
+        f"- {claim}: **{verdict}** ({number}; {where})"
+        for claim, number, verdict, where in claim_table_rows()
+        if not (verdict in AGREEING or verdict.startswith("not testable")) and not claim.startswith(NOT_CLAIMS)
+    ]
     return "\n".join(items) if items else "Every claim tested so far is reproduced."
 
 

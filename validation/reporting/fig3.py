@@ -7,7 +7,7 @@ import math
 
 from .curve import ALPHA, HEIGHT, Curve, has_local_peak
 from .folders import Study, claim_rows, pending, study
-from .stats import DISPERSED, Z_MANY, Z_ONE, dispersed_line, dispersed_list, fmt, line, mark, mean_se, z_diff, z_prop
+from .stats import DISPERSED, Z_MANY, Z_ONE, clogged_line, clogged_list, dispersed_line, dispersed_list, fmt, line, mark, mean_se, z_diff, z_prop
 
 FIG3 = "fig3-driving-strength"
 # the three weakest driving strengths at the paper's 45 replicas a point
@@ -91,7 +91,7 @@ def fig3_verdicts(curves: list[Curve], peaks_only: bool = False) -> list[tuple[s
             elif side == want:
                 verdict = "reproduced"
             else:
-                verdict = f"the peak is reproduced, {want} 1 is not ({side} 1 within 2 SE)" if side == "at" else "not reproduced"
+                verdict = f"a peak, at 1 within 2 SE (not {want} it)" if side == "at" else "not reproduced"
             out.append((f"α = {a}: {claim}", number, verdict))
     if peaks_only:
         return out
@@ -138,23 +138,12 @@ def bimodal_list(curves: list[Curve]) -> str:
 def clog_effect(curves: list[Curve]) -> str:
     """For each point where some replicas clogged: the mean of the ones that
     flowed (reported) against the mean of all (what keeping them would give)."""
-    lines = []
-    for c in curves:
-        jo = c.reference["flow_rate"]["mean"]
-        for p in c.points:
-            if not p["clogged"] or not jo:
-                continue
-            flowing = [r["flow_rate"] for r in p["replicas"] if not r["clogged"]]
-            every = [r["flow_rate"] for r in p["replicas"]]
-            kept = f"{sum(flowing) / len(flowing) / jo:.3f}" if flowing else "—"
-            lines.append(
-                f"- α = {c.alpha}, H/d = {p['params'][HEIGHT]:g}: {p['clogged']}/{p['runs']} clogged; "
-                f"`J_a/J_o` {kept} without them, {sum(every) / len(every) / jo:.3f} with them"
-                + ("" if p in c.usable() else " (not used: most clogged)")
-            )
-    if not lines:
-        return "No replica clogged."
-    return "Where replicas clogged, and what leaving them out does to the mean:\n\n" + "\n".join(lines)
+    lines = [
+        clogged_line(f"α = {c.alpha}, H/d = {p['params'][HEIGHT]:g}", p, c.reference["flow_rate"]["mean"])
+        for c in curves
+        for p in c.points
+    ]
+    return clogged_list(lines, "`J_a/J_o`")
 
 
 def clog_window(s: Study, curves: list[Curve]) -> str:

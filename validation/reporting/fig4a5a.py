@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from .curve import HEIGHT, Curve, companion, crossing, has_local_peak
 from .folders import Study, block_of, claim_rows
-from .stats import Z_MANY, Z_ONE, dispersed_line, dispersed_list, fmt, line, mark, mean_se
+from .stats import Z_MANY, Z_ONE, clogged_line, clogged_list, dispersed_line, dispersed_list, fmt, line, mark, mean_se, most_clogged
 
 FIG4A, FIG5A = "fig4a-alpha333", "fig5a-alpha439"
 
@@ -15,20 +15,27 @@ def ji_table(s: Study) -> str:
     jo = ref["flow_rate"]["mean"]
     rows = ["| H/d | `J_a/J_o` | clogged | `J_i/J_o` | clogged |", "|---|---|---|---|---|"]
     spread: list[str | None] = []
+    clogs: list[str | None] = []
     for p in sorted(s.summary["points"], key=lambda p: p["params"][HEIGHT]):
         h = p["params"][HEIGHT]
         c = companion(p)
-        a = fmt(*mean_se(p, "normalized")) + mark(p) if p["runs"] - p["clogged"] > p["runs"] / 2 else "—"
-        i = fmt(*mean_se(c, "normalized")) + mark(c) if c and c["runs"] - c["clogged"] > c["runs"] / 2 else "—"
+        a = "—" if most_clogged(p) else fmt(*mean_se(p, "normalized")) + mark(p)
+        i = "—" if c is None or most_clogged(c) else fmt(*mean_se(c, "normalized")) + mark(c)
         rows.append(f"| {h:g} | {a} | {p['clogged']}/{p['runs']} | {i} | {c['clogged'] if c else 0}/{c['runs'] if c else 0} |")
         if a != "—":
             spread.append(dispersed_line(f"`J_a/J_o`, H/d = {h:g}", p, jo))
         if i != "—":
             spread.append(dispersed_line(f"`J_i/J_o`, H/d = {h:g}", c, jo))
-    return (
-        "\n".join(rows)
-        + f"\n\n`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per cycle.\n\n"
-        + dispersed_list(spread, "flow over `J_o`")
+        clogs.append(clogged_line(f"`J_a/J_o`, H/d = {h:g}", p, jo))
+        if c is not None and "replicas" in c:
+            clogs.append(clogged_line(f"`J_i/J_o`, H/d = {h:g}", c, jo))
+    return "\n\n".join(
+        [
+            "\n".join(rows),
+            f"`J_o = {fmt(*mean_se(ref, 'flow_rate'), digits=5)}` per cycle.",
+            clogged_list(clogs, "the flow over `J_o`"),
+            dispersed_list(spread, "flow over `J_o`"),
+        ]
     )
 
 

@@ -87,7 +87,7 @@ def ccdf_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
             verdict = verdicts[0]
         else:
             held = [str(t) for t, v in zip(TAUS, verdicts) if v == "reproduced"]
-            verdict = f"reproduced at τ = {', '.join(held)} only" if held else " / ".join(verdicts)
+            verdict = f"holds at τ = {', '.join(held)} only" if held else " / ".join(verdicts)
         out.append((claim, numbers + missing(s, "ABCDEFGH", ccdf_tails(s, TAUS[0])), verdict))
     return out
 

@@ -181,7 +181,7 @@ def md_peak_claims(name: str, what: str, scale: float, where: tuple[float, float
             f"MD, {what}: a local peak below 1 at H/d ≈ {span(where)}",
             f"{'local max' if local else 'max'} {fmt(*r)} at {h:.3g}{seeds}; "
             + ("falls after it" if local else "no significant fall after it"),
-            "reproduced" if local and below and place else ("shape reproduced, place not" if local and below else "not reproduced"),
+            "reproduced" if local and below and place else ("the shape holds, not the place" if local and below else "not reproduced"),
         )
     ]
 
@@ -286,11 +286,19 @@ def round_against_flat(r: Study, f: Study) -> Claim:
 MD_BI_REF = "md-hyp-bidisperse-obstacle-small-units"
 
 
+def reference_jo(s: Study) -> tuple[float, float]:
+    return mean_se(s.summary["references"][0], "flow_rate")
+
+
+def jo_ratio(r: Study, b: Study) -> tuple[float, float]:
+    """The mixture's `J_o` over the monodisperse one, with its error."""
+    mix, mono = reference_jo(b), reference_jo(r)
+    q = mix[0] / mono[0] if mono[0] > 0 else math.nan
+    return q, q * math.hypot(mix[1] / mix[0], mono[1] / mono[0]) if q > 0 else math.nan
+
+
 def mixture_ratio(r: Study, b: Study) -> Claim:
-    ratio = mean_se(b.summary["references"][0], "flow_rate")
-    mono = mean_se(r.summary["references"][0], "flow_rate")
-    q = ratio[0] / mono[0] if mono[0] > 0 else math.nan
-    dq = q * math.hypot(ratio[1] / ratio[0], mono[1] / mono[0]) if q > 0 else math.nan
+    q, dq = jo_ratio(r, b)
     return (
         "MD: the mixture's `J_o` is 27% above the monodisperse one",
         f"ratio {q:.3f} ± {dq:.3f} ({(q - 1.27) / dq:+.1f} SE from 1.27)",
@@ -405,6 +413,34 @@ def md_claims() -> list[Claim]:
     return out
 
 
+def block_md_ratio() -> str:
+    """The bidisperse/monodisperse `J_o` ratio, and the mixture's `J_o` in
+    the hypotheses' own reference runs against it."""
+    r, b = study(MD_ROUND), study(MD_BI)
+    if r is None or b is None:
+        return f"*Not run yet: needs `validation/{MD_ROUND}/` and `validation/{MD_BI}/`.*"
+    q, dq = jo_ratio(r, b)
+    rows = [
+        f"| | monodisperse (`{MD_ROUND}/`) | bidisperse (`{MD_BI}/`) | ratio (paper: 1.27) |",
+        "|---|---|---|---|",
+        f"| `J_o` (discs per time unit) | {fmt(*reference_jo(r), digits=5)} | {fmt(*reference_jo(b), digits=5)} | "
+        f"**{q:.3f} ± {dq:.3f}** ({(q - 1.27) / dq:+.1f} SE from 1.27) |",
+    ]
+    others = []
+    for name, what in [(MD_HYPOTHESES[1][0], "equal masses"), (MD_BI_REF, "SPEC's mixture, 4 other seeds")]:
+        h = study(name)
+        if h is not None:
+            jo = reference_jo(h)
+            others.append(
+                f"- `{name}/` ({what}): `J_o` = {fmt(*jo, digits=4)}, "
+                f"{z_diff(jo, reference_jo(b)):+.1f} SE from the mixture's; ratio {jo[0] / reference_jo(r)[0]:.3f}"
+            )
+    parts = [r.provenance(), b.provenance(), "\n".join(rows)]
+    if others:
+        parts.append("The mixture's `J_o` in the hypotheses' reference runs:\n\n" + "\n".join(others))
+    return "\n\n".join(parts)
+
+
 def block_md_hypotheses() -> str:
     """Each hypothesis run against the paper's MD curve: its peak (the paper:
     a local peak below 1 at H/d 11 to 12; 11.4 for the mixture) and
@@ -458,4 +494,5 @@ BLOCKS = {
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
     "md-bidisperse-fine": lambda: block_of(MD_BI_FINE, lambda s: md_table(s, D_LARGE)),
     "md-hypotheses": block_md_hypotheses,
+    "md-ratio": block_md_ratio,
 }

@@ -81,6 +81,34 @@ def dispersed_list(lines: list[str | None], what: str) -> str:
     return f"Points marked ‡, each replica's {what} (the mean ± SE above does not describe these):\n\n" + "\n".join(kept)
 
 
+def most_clogged(point: dict) -> bool:
+    """Whether most of a point's replicas clogged: its mean would then be
+    that of the few that flowed, biased towards them, so it is not used."""
+    return point["runs"] - point["clogged"] <= point["runs"] / 2
+
+
+def clogged_line(label: str, point: dict, jo: float) -> str | None:
+    """A list item for a point where some replicas clogged: the mean flow
+    over `jo` of the ones that flowed (what is reported) against that of
+    all (what keeping them would give); None where none clogged."""
+    if not point["clogged"] or not jo:
+        return None
+    flowing = [r["flow_rate"] for r in point["replicas"] if not r["clogged"]]
+    every = [r["flow_rate"] for r in point["replicas"]]
+    kept = f"{sum(flowing) / len(flowing) / jo:.3f}" if flowing else "—"
+    return (
+        f"- {label}: {point['clogged']}/{point['runs']} clogged; {kept} without them, "
+        f"{sum(every) / len(every) / jo:.3f} with them" + (" (not used: most clogged)" if most_clogged(point) else "")
+    )
+
+
+def clogged_list(lines: list[str | None], what: str) -> str:
+    kept = [line for line in lines if line]
+    if not kept:
+        return "No replica clogged."
+    return f"Where replicas clogged, {what} without and with them:\n\n" + "\n".join(kept)
+
+
 def line(xs: list[float], ys: list[float], weights: list[float] | None = None) -> tuple[float, float] | None:
     """The least-squares line y = slope x + intercept through the points,
     weighted by `weights` (all 1 when None); None when x does not vary."""

@@ -23,9 +23,10 @@ fn y_of(p: &PointSummary, normalized: bool) -> MeanErr {
 
 /// `flow.png`: `J` (or `J_a/J_o` with `[normalize]`) against the swept
 /// parameter, one curve per value of the curve parameter, error bars, each
-/// replica's own value faint behind them (a cross where it clogged), the
-/// line `J = J_o`, each companion dashed, and the region where the first
-/// companion is below `J_o` shaded (paper Figs. 3, 4a, 5a).
+/// replica's own value faint behind them (a cross where it clogged; a
+/// point where most clogged is left off its curve), the line `J = J_o`,
+/// each companion dashed, and the region where the first companion is
+/// below `J_o` shaded (paper Figs. 3, 4a, 5a).
 pub(crate) fn draw(
     study: &Study,
     summary: &Summary,
@@ -183,6 +184,9 @@ impl FlowFigure<'_> {
                 .iter()
                 .filter_map(|(x, i)| {
                     let c = self.summary.points[*i].companions.get(first)?;
+                    if c.mostly_clogged() {
+                        return None;
+                    }
                     Some((*x, c.normalized?.mean?))
                 })
                 .collect();
@@ -214,9 +218,12 @@ impl FlowFigure<'_> {
                 format!("{name}, {}", g.label)
             }
         };
+        // a point where most replicas clogged is left off its curve: its
+        // mean is that of the few that flowed (its replicas stay drawn)
         let main: Vec<(f64, MeanErr)> = g
             .points
             .iter()
+            .filter(|(_, i)| !summary.points[*i].mostly_clogged())
             .map(|(x, i)| (*x, y_of(&summary.points[*i], normalized)))
             .collect();
         let main_name = if normalized { "J_a/J_o" } else { "J" };
@@ -228,6 +235,9 @@ impl FlowFigure<'_> {
                 .iter()
                 .filter_map(|(x, i)| {
                     let s = summary.points[*i].companions.get(name)?;
+                    if s.mostly_clogged() {
+                        return None;
+                    }
                     Some((
                         *x,
                         if normalized {
