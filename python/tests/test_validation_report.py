@@ -396,9 +396,12 @@ def test_the_weak_driving_study_gives_each_alpha_its_peak_and_says_how_many_repl
     assert weak == {
         "Fig. 3, α = 0.062: mild local peak **below** 1 near H/d = 13.5 (45 replicas)": "reproduced",
         "Fig. 3, α = 0.128: local peak **above** 1 (45 replicas)": "no peak resolved at these errors (±0.2%)",
+        # the clogging trend from its weakest α to its strongest (none clogged)
+        "Fig. 3, clogging is worse at weaker driving (45 replicas)": "not reproduced",
     }, weak
-    # no comparison across α, and no clogging trend, from three of the six
-    assert not any("clogging" in r or "0.333" in r for r in rows)
+    # no comparison with the α it lacks
+    assert not any("0.333" in r for r in rows)
+    assert "No replica clogged." in fig3.block_fig3_weak()
     assert "| 13.5 | 0.990 ± 0.002 | 1.001 ± 0.002 |" in fig3.block_fig3_weak()
 
 
@@ -555,3 +558,27 @@ def test_the_multi_egress_table_compares_with_independent_egress(tmp_path, valid
     validation_at(tmp_path)
     table = multi_egress.multi_table(folders.study(multi_egress.MULTI))
     assert table.splitlines()[-1] == "| 0.333 | H/d = 13.5 | 10000 | 180 | 1.80% ± 0.13% | 2.23% | -3.3 |", table
+
+
+def test_the_finite_size_note_scales_the_difference_as_one_over_n(tmp_path, validation_at):
+    from reporting import eos
+
+    def box(name, n, beta_p, se):
+        d = tmp_path / name
+        d.mkdir(parents=True)
+        pressure = {"Pressure": {"beta_p": beta_p, "beta_p_stderr": se, "density": 0.9, "replicas": 4}}
+        (d / "summary.json").write_text(json.dumps({"points": [{"observers": pressure}], "references": []}))
+        (d / "scenario.toml").write_text(f"[[particles]]\ncount = {n}\ndiameter = 1.0\n")
+        (d / "run.json").write_text(
+            json.dumps({"provenance": {"commit": "abcdef0123", "finished": "2026-12-17T00:00:00Z", "threads": 2}})
+        )
+
+    big = eos.EOS[-1][0]
+    box(big, 16384, 9.1860, 0.0030)
+    box("small", 1024, 9.2160, 0.0040)
+    validation_at(tmp_path)
+    note = eos.finite_size_note(folders.study(big), folders.study("small"))
+    # 0.0300 ± 0.0050 over 16384/1024 - 1 = 15: 0.0020 ± 0.0003; the limit
+    # 9.1860 - 0.0020 = 9.1840 ± hypot(16/15 * 0.0030, 0.0040/15) = 0.0032
+    assert "give 0.0300 ± 0.0050 (+6.0 SE)" in note, note
+    assert "16384 discs sit 0.0020 ± 0.0003 above the large-`N` value, 9.1840 ± 0.0032 (+4.1 SE from Engel's)." in note, note

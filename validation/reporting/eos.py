@@ -10,7 +10,8 @@ from .folders import Study, folder, study
 from .stats import Z_ONE, fmt, z_diff
 
 EOS = [("eos-hard-discs-045", 0.45), ("eos-hard-discs-060", 0.60), ("eos-hard-discs-0698", 0.698)]
-EOS_FINITE = "eos-hard-discs-0698-n4096"
+# Smaller boxes at 0.698, to judge the finite-size effect of 16,384 discs.
+EOS_FINITE = ["eos-hard-discs-0698-n4096", "eos-hard-discs-0698-n1024"]
 # Engel, Anderson, Glotzer, Isobe, Bernard and Krauth, PRE 87, 042134
 # (2013), as HOOMD-blue's validation quotes it: beta P sigma^2 at 0.698.
 ENGEL_0698 = (9.1709, 0.0002)
@@ -30,7 +31,7 @@ def pressure_of(s: Study) -> dict:
 
 def eos_rows() -> list[tuple[str, float, dict | None, Study | None]]:
     rows = []
-    for name, phi in EOS + [(EOS_FINITE, 0.698)]:
+    for name, phi in EOS + [(f, 0.698) for f in EOS_FINITE]:
         s = study(name)
         rows.append((name, phi, pressure_of(s) if s else None, s))
     return rows
@@ -41,8 +42,9 @@ def eos_reference(phi: float, p: dict) -> list[tuple[str, float, float]]:
     rho = p["density"]
     if phi == 0.698:
         return [("Engel et al. 2013", *ENGEL_0698)]
-    # Liu's fit to simulations first (the verdict's reference); Henderson's
-    # closed form, about 0.3% high at 0.45, second
+    # Liu's fit to simulations first (the verdict's reference, taken as
+    # exact); Henderson's closed form, 0.3% above it at 0.45 and 1.2% at 0.60,
+    # second
     return [("Liu 2020", rho * liu(phi), 0.0), ("Henderson", rho * henderson(phi), 0.0)]
 
 
@@ -66,17 +68,28 @@ def block_eos() -> str:
                 lead, folder = "| | | | |", ""
             rows.append(f"{lead} {src} {ref:.4f} | {z:+.1f} | {folder} |")
         notes.append(f"- {s.provenance()}")
-    big, small = study(EOS[-1][0]), study(EOS_FINITE)
-    if big and small:
-        a, b = pressure_of(big), pressure_of(small)
-        d = (b["beta_p"] - a["beta_p"], math.hypot(a["beta_p_stderr"], b["beta_p_stderr"]))
-        notes.append(
-            f"- Finite size at 0.698: {_discs(small)} discs minus {_discs(big)} give "
-            f"{fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE): no effect at this precision."
-            if abs(d[0]) < Z_ONE * d[1]
-            else f"- Finite size at 0.698: {_discs(small)} discs minus {_discs(big)} give {fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE)."
-        )
+    big = study(EOS[-1][0])
+    for small in filter(None, map(study, EOS_FINITE)):
+        if big is not None:
+            notes.append(finite_size_note(big, small))
     return "\n".join(rows + [""] + notes) if notes else "\n".join(rows)
+
+
+def finite_size_note(big: Study, small: Study) -> str:
+    """The smaller box's pressure minus the larger's; the shift at the larger
+    box that a `1/N` law gives, `(P_small − P_big)/(N_big/N_small − 1)`;
+    and the large-`N` value it extrapolates to, against Engel's."""
+    a, b = pressure_of(big), pressure_of(small)
+    n_big, n_small = _discs(big), _discs(small)
+    (pa, sa), (pb, sb) = (a["beta_p"], a["beta_p_stderr"]), (b["beta_p"], b["beta_p_stderr"])
+    d = (pb - pa, math.hypot(sa, sb))
+    k = n_big / n_small - 1
+    limit = (pa - d[0] / k, math.hypot((1 + 1 / k) * sa, sb / k))
+    return (
+        f"- Finite size at 0.698: {n_small} discs minus {n_big} give {fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE); "
+        f"as a `1/N` shift, {n_big} discs sit {fmt(d[0] / k, d[1] / k, 4)} above the large-`N` value, "
+        f"{fmt(*limit, 4)} ({z_diff(limit, ENGEL_0698):+.1f} SE from Engel's)."
+    )
 
 
 def _discs(s: Study) -> int:
@@ -91,7 +104,7 @@ def _discs(s: Study) -> int:
 def claims() -> list[str]:
     rows = []
     for name, phi, p, s in eos_rows():
-        if p is None or name == EOS_FINITE:
+        if p is None or name in EOS_FINITE:
             continue
         src, ref, err = eos_reference(phi, p)[0]
         z = z_diff((p["beta_p"], p["beta_p_stderr"]), (ref, err))

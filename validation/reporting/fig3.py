@@ -61,10 +61,9 @@ def fig3_peaks(curves: list[Curve]) -> str:
     return "\n".join(rows)
 
 
-def fig3_verdicts(curves: list[Curve], peaks_only: bool = False) -> list[tuple[str, str, str]]:
+def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
     """(the paper's claim, discflow's number, verdict) for Fig. 3's
-    sentences; `peaks_only`: the peak of each α alone (a study of some of
-    the α), not the comparisons across them."""
+    sentences that `curves` (all six α, or some) can test."""
     by = {c.alpha: c for c in curves}
     out = []
 
@@ -93,8 +92,6 @@ def fig3_verdicts(curves: list[Curve], peaks_only: bool = False) -> list[tuple[s
             else:
                 verdict = f"a peak, at 1 within 2 SE (not {want} it)" if side == "at" else "not reproduced"
             out.append((f"α = {a}: {claim}", number, verdict))
-    if peaks_only:
-        return out
     c333, others = by.get(0.333), [by[a] for a in (0.128, 0.222) if a in by]
     if c333 is not None and c333.peak() is not None and others:
         zs = [z_diff(peak_value(c333), peak_value(o)) for o in others]
@@ -200,7 +197,7 @@ def block_fig3_weak() -> str:
     if s is None:
         return pending(FIG3_WEAK)
     curves = fig3_curves(s)
-    return "\n\n".join([s.provenance(), fig3_table(curves), fig3_peaks(curves), bimodal_list(curves)])
+    return "\n\n".join([s.provenance(), fig3_table(curves), fig3_peaks(curves), clog_effect(curves), bimodal_list(curves)])
 
 
 def replicas_a_point(s: Study) -> int:
@@ -218,7 +215,7 @@ def claims() -> list[str]:
         "Fig. 3, α = 0.062, 0.083, 0.128 at the paper's 45 replicas a point",
         lambda s: [
             (f"Fig. 3, {claim} ({replicas_a_point(s)} replicas)", number, verdict)
-            for claim, number, verdict in fig3_verdicts(fig3_curves(s), peaks_only=True)
+            for claim, number, verdict in fig3_verdicts(fig3_curves(s))
         ],
     )
 
