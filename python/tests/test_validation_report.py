@@ -217,6 +217,8 @@ def test_the_md_claims_follow_the_numbers(tmp_path, validation_at):
     assert claims["(hypothesis) the paper's H is measured to the obstacle's lower edge"][1] == "rejected"
     # not run: a row that says so, no verdict
     assert claims["MD, mono, round obstacle, at g = 8e-7: a local peak below 1 at H/d ≈ 12"] == ("not run yet", "—")
+    # the flat obstacle against the round one, height by height: 0.32 against 0.37 at 9
+    assert "| 9 | 0.370 ± 0.002 | 0.320 ± 0.002 | -13.5% | -17.7 |" in md.round_flat_table(folders.study(md.MD_FLAT))
     # the ratio's table gives the same number as the claim, from the same runs
     table = md.block_md_ratio()
     assert "**1.270 ± 0.002** (+0.0 SE from 1.27)" in table, table
@@ -309,6 +311,10 @@ def test_a_hypothesis_is_on_the_papers_curve_only_with_its_peak_and_its_value_at
     write_md(tmp_path / equal_mass, [md_point(h * md.D_LARGE, r, jo) for h, r in zip(heights, off)], jo)
     validation_at(tmp_path)
     rows = {r.split(" | ")[0].lstrip("| "): r for r in md.block_md_hypotheses().splitlines()[2:]}
+    # each against the run it changes one thing of: the damping one against md-mono-round
+    assert "*damping on the reduced mass (LAMMPS `gran/hooke`): not run yet" in md.block_md_hypotheses_by_height()
+    write_md(tmp_path / md.MD_ROUND, [md_point(h, r, jo) for h, r in zip(heights, off)], jo)
+    assert "| 9 | 0.300 ± 0.002 | 0.400 ± 0.002 | +33.3% | +35.4 |" in md.block_md_hypotheses_by_height()
     assert rows[md.MD_HYPOTHESES[0][1]].endswith(f"| yes | `{damping}/` |"), rows
     assert rows[md.MD_HYPOTHESES[1][1]].endswith(f"| no | `{equal_mass}/` |"), rows
     assert "not run yet" in rows[md.MD_HYPOTHESES[2][1]]

@@ -280,6 +280,20 @@ def round_against_flat(r: Study, f: Study) -> Claim:
     )
 
 
+def round_flat_table(f: Study) -> str:
+    """The flat obstacle's `J_a/J_o` against the round one's, height by height."""
+    r = study(MD_ROUND)
+    if r is None:
+        return f"*`validation/{MD_ROUND}/` has not run: nothing to compare with.*"
+    rows = [
+        "| H/d | round (`md-mono-round/`) | flat (`md-mono-flat/`) | flat / round − 1 | difference (SE) |",
+        "|---|---|---|---|---|",
+    ]
+    for h, a, b in by_height(r.summary["points"], f.summary["points"]):
+        rows.append(f"| {h:g} | {fmt(*a)} | {fmt(*b)} | {100 * (b[0] / a[0] - 1):+.1f}% | {z_diff(b, a):+.1f} |")
+    return "\n".join(rows) + f"\n\nThe round column is `{MD_ROUND}/`'s curve (run on {r.date} at commit {r.commit})."
+
+
 # The obstacle hypothesis changes only the obstacle, which a reference run
 # lacks: its reference is SPEC's mixture without obstacle, the same runs as
 # the mixture study's reference (4 of its 6 replicas).
@@ -441,6 +455,33 @@ def block_md_ratio() -> str:
     return "\n\n".join(parts)
 
 
+def block_md_hypotheses_by_height() -> str:
+    """Each hypothesis's `J_a/J_o` against the run it changes one thing of
+    (SPEC's monodisperse hopper or SPEC's mixture), at the heights both ran."""
+    parts = []
+    for name, what in MD_HYPOTHESES:
+        h = study(name)
+        base_name = MD_BI if "bidisperse" in name else MD_ROUND
+        base = study(base_name)
+        if h is None or base is None:
+            parts.append(f"*{what}: not run yet (`{name}/`, against `{base_name}/`).*")
+            continue
+        scale = D_LARGE if base_name == MD_BI else 1.0
+        unit = "H/`d_l`" if scale != 1.0 else "H/d"
+        rows = [
+            f"{what} (`{name}/`, run on {h.date} at commit {h.commit}) against `{base_name}/`:",
+            "",
+            f"| {unit} | `{base_name}/` | hypothesis | difference | (SE) |",
+            "|---|---|---|---|---|",
+        ]
+        for height, a, b in by_height(base.summary["points"], h.summary["points"]):
+            rows.append(
+                f"| {height / scale:.3g} | {fmt(*a)} | {fmt(*b)} | {100 * (b[0] / a[0] - 1):+.1f}% | {z_diff(b, a):+.1f} |"
+            )
+        parts.append("\n".join(rows))
+    return "\n\n".join(parts)
+
+
 def block_md_hypotheses() -> str:
     """Each hypothesis run against the paper's MD curve: its peak (the paper:
     a local peak below 1 at H/d 11 to 12; 11.4 for the mixture) and
@@ -491,8 +532,10 @@ BLOCKS = {
     "md-gravity": lambda: block_of(MD_WEAK_TW, gravity_table),
     "md-round": lambda: block_of(MD_ROUND, md_table),
     "md-flat": lambda: block_of(MD_FLAT, md_table),
+    "md-round-flat": lambda: block_of(MD_FLAT, round_flat_table),
     "md-bidisperse": lambda: block_of(MD_BI, lambda s: md_table(s, D_LARGE)),
     "md-bidisperse-fine": lambda: block_of(MD_BI_FINE, lambda s: md_table(s, D_LARGE)),
     "md-hypotheses": block_md_hypotheses,
+    "md-hypotheses-by-height": block_md_hypotheses_by_height,
     "md-ratio": block_md_ratio,
 }
