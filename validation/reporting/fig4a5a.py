@@ -74,7 +74,8 @@ def ji_verdicts(s: Study, alpha: float) -> list[tuple[str, str, str]]:
         out.append(
             (
                 f"α = {alpha}: `J_i` grows linearly with H/d",
-                f"a line from H/d = {LINEAR_FROM:g}: slope {slope:.5f} per d, largest residual {100 * frac:.2f}% ({z:.1f} SE)",
+                f"a line from H/d = {LINEAR_FROM:g}: slope {slope:.5f} per d, largest residual {100 * frac:.2f}% ({z:.1f} SE)"
+                + (f"; within {100 * LINEAR_TO:g}% of a line, not within its errors" if z >= Z_MANY and frac < LINEAR_TO else ""),
                 "reproduced" if frac < LINEAR_TO or z < Z_MANY else "not reproduced",
             )
         )
