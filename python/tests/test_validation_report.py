@@ -588,3 +588,17 @@ def test_the_finite_size_note_scales_the_difference_as_one_over_n(tmp_path, vali
     # 9.1860 - 0.0020 = 9.1840 ± hypot(16/15 * 0.0030, 0.0040/15) = 0.0032
     assert "give 0.0300 ± 0.0050 (+6.0 SE)" in note, note
     assert "16384 discs sit 0.0020 ± 0.0003 above the large-`N` value, 9.1840 ± 0.0032 (+4.1 SE from Engel's)." in note, note
+
+
+def test_a_claim_of_the_paper_gets_one_of_three_verdicts():
+    v = document.paper_verdict
+    assert v("the peak is above 1", "reproduced") == "reproduced"
+    assert v("the peak is above 1", "not reproduced") == "not reproduced"
+    assert v("the snapshot", "not testable from the paper's text") == "not testable from the paper's text"
+    # a finding in between is not a reproduction; what holds follows the colon
+    assert v("the peak near 11.4", "the shape holds, not the place") == "not reproduced: the shape holds, not the place"
+    # our own checks, the external ones and the hypotheses keep their words; a row not run has none
+    assert v("(our check) J_o does not depend on dt", "does not hold") == "does not hold"
+    assert v("(external check) the pressure", "differs by +0.1%") == "differs by +0.1%"
+    assert v("(hypothesis) H to the edge", "rejected") == "rejected"
+    assert v("the MD curve", "—") == "—"
