@@ -402,8 +402,8 @@ def test_the_weak_driving_study_gives_each_alpha_its_peak_and_says_how_many_repl
     assert weak == {
         "Fig. 3, α = 0.062: mild local peak **below** 1 near H/d = 13.5 (45 replicas)": "reproduced",
         "Fig. 3, α = 0.128: local peak **above** 1 (45 replicas)": "no peak resolved at these errors (±0.2%)",
-        # the clogging trend from its weakest α to its strongest (none clogged)
-        "Fig. 3, clogging is worse at weaker driving (45 replicas)": "not reproduced",
+        # the clogging trend from its weakest α to its strongest: none clogged, so no trend to test
+        "Fig. 3, clogging is worse at weaker driving (45 replicas)": "not testable: no replica clogged at these heights",
     }, weak
     # no comparison with the α it lacks
     assert not any("0.333" in r for r in rows)

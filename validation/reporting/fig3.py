@@ -117,7 +117,11 @@ def fig3_verdicts(curves: list[Curve]) -> list[tuple[str, str, str]]:
             (
                 "clogging is worse at weaker driving",
                 f"clogged replicas {cl}/{nl} at α = {lo.alpha}, {ch}/{nh} at α = {hi.alpha}",
-                "reproduced" if cl / nl > ch / nh and z_prop(cl, nl, ch, nh) > Z_ONE else "not reproduced",
+                "not testable: no replica clogged at these heights"
+                if cl == ch == 0
+                else "reproduced"
+                if cl / nl > ch / nh and z_prop(cl, nl, ch, nh) > Z_ONE
+                else "not reproduced",
             )
         )
     return out
