@@ -85,9 +85,10 @@ def finite_size_note(big: Study, small: Study) -> str:
     d = (pb - pa, math.hypot(sa, sb))
     k = n_big / n_small - 1
     limit = (pa - d[0] / k, math.hypot((1 + 1 / k) * sa, sb / k))
+    side = "above" if d[0] >= 0 else "below"
     return (
         f"- Finite size at 0.698: {n_small} discs minus {n_big} give {fmt(*d, 4)} ({d[0] / d[1]:+.1f} SE); "
-        f"as a `1/N` shift, {n_big} discs sit {fmt(d[0] / k, d[1] / k, 4)} above the large-`N` value, "
+        f"as a `1/N` shift, {n_big} discs sit {fmt(abs(d[0]) / k, d[1] / k, 4)} {side} the large-`N` value, "
         f"{fmt(*limit, 4)} ({z_diff(limit, ENGEL_0698):+.1f} SE from Engel's)."
     )
 
