@@ -211,10 +211,16 @@ impl Scene {
     #[inline(always)]
     pub(crate) fn pieces_near_cell(&self, coords: (i32, i32)) -> &[Piece] {
         if self.layout.in_grid(coords) {
-            &self.cell_pieces[self.cell_range(self.layout.index(coords))]
+            self.pieces_of_cell(self.layout.index(coords))
         } else {
             &self.all
         }
+    }
+
+    /// [`Scene::pieces_near`] a point of the grid's cell `cell`.
+    #[inline(always)]
+    pub(crate) fn pieces_of_cell(&self, cell: usize) -> &[Piece] {
+        &self.cell_pieces[self.cell_range(cell)]
     }
 
     /// Asks the processor to start loading where cell `cell`'s pieces are

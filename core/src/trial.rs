@@ -42,18 +42,27 @@ pub struct Trial {
     particle: usize,
     from: DVec2,
     to: DVec2,
-    /// The target's unclamped grid coordinates: private, so that no plugin
-    /// depends on how the grid is laid out.
+    /// The target's unclamped grid coordinates, and the cell's index when
+    /// it is interior (its 3 × 3 block inside the grid): private, so that
+    /// no plugin depends on how the grid is laid out.
     pub(crate) cell: (i32, i32),
+    pub(crate) interior: Option<usize>,
 }
 
 impl Trial {
-    pub(crate) fn new(particle: usize, from: DVec2, to: DVec2, cell: (i32, i32)) -> Self {
+    pub(crate) fn new(
+        particle: usize,
+        from: DVec2,
+        to: DVec2,
+        cell: (i32, i32),
+        interior: Option<usize>,
+    ) -> Self {
         Self {
             particle,
             from,
             to,
             cell,
+            interior,
         }
     }
 

@@ -150,8 +150,15 @@ impl World {
     /// A trial move of particle `i` to `to`, located in the grid.
     #[inline(always)]
     pub fn trial(&self, i: usize, to: DVec2) -> Trial {
-        let cell = self.grid.layout().raw_coords(to);
-        Trial::new(i, self.particles.position[i], to, cell)
+        let layout = self.grid.layout();
+        let cell = layout.raw_coords(to);
+        Trial::new(
+            i,
+            self.particles.position[i],
+            to,
+            cell,
+            layout.interior_index(cell),
+        )
     }
 
     /// Whether the trial's particle, at its trial position, would overlap a
@@ -159,7 +166,18 @@ impl World {
     #[inline(always)]
     pub fn trial_overlaps(&self, trial: &Trial) -> bool {
         let i = trial.particle();
-        self.disc_overlaps_at(trial.to(), trial.cell, self.particles.radius[i], i as u32)
+        let (p, r) = (trial.to(), self.particles.radius[i]);
+        let Some(cell) = trial.interior else {
+            return self.disc_overlaps_at(p, trial.cell, r, i as u32);
+        };
+        debug_assert_eq!(Some(cell), self.grid.layout().interior_index(trial.cell));
+        if self.scene.has_pieces() {
+            let pieces = self.scene.pieces_of_cell(cell);
+            if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
+                return true;
+            }
+        }
+        self.grid.overlaps_any_interior(cell, p, r, i as u32)
     }
 
     #[inline(always)]
@@ -220,7 +238,11 @@ impl World {
         use std::hint::select_unpredictable;
         let i = trial.particle();
         debug_assert_eq!(trial.cell, self.grid.layout().raw_coords(trial.to()));
-        match self.grid.layout().interior_index(trial.cell) {
+        debug_assert_eq!(
+            trial.interior,
+            self.grid.layout().interior_index(trial.cell)
+        );
+        match trial.interior {
             Some(cell) => {
                 let cell = select_unpredictable(accepted, cell, self.grid.home_cell(i));
                 let p = select_unpredictable(accepted, trial.to(), trial.from());

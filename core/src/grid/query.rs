@@ -57,32 +57,56 @@ impl CellGrid {
         radius: f64,
         exclude: u32,
     ) -> bool {
-        // the excluded particle's slot: ids are unique, so skipping its slot
-        // skips it, without reading ids in the scan
-        let skip = match self.home.get(exclude as usize) {
-            Some(&slot) if slot != NONE => slot as usize,
-            _ => usize::MAX,
-        };
+        let skip = self.skipped_slot(exclude);
         // Interior cells (the common case): the 3 x 3 block is inside the grid,
         // needs no clamping, and in a periodic box no image either.
-        if let Some(centre) = self.layout.interior_index(raw) {
-            let stride = self.layout.dims().0 as usize;
-            debug_assert!(centre + stride + 1 < self.count.len());
-            let reach = radius + self.max_radius;
-            let reach2 = reach * reach;
-            #[cfg(target_arch = "x86_64")]
-            if self.wide && self.capacity == 4 {
-                // SAFETY: `wide` is set only where the processor has AVX;
-                // the block is interior (checked above).
-                return unsafe {
-                    self.block_overlaps_avx(centre, stride, pos, radius, reach2, skip)
-                };
-            }
-            return block_order!(centre, stride, |cell| {
-                self.cell_overlaps(cell, pos, radius, reach2, skip, None)
-            });
+        match self.layout.interior_index(raw) {
+            Some(centre) => self.block_overlaps(centre, pos, radius, skip),
+            None => self.overlaps_any_edge(raw, pos, radius, skip),
         }
-        self.overlaps_any_edge(raw, pos, radius, skip)
+    }
+
+    /// [`CellGrid::overlaps_any`] for a point of the interior cell `centre`
+    /// ([`super::GridLayout::interior_index`]).
+    #[inline(always)]
+    pub(crate) fn overlaps_any_interior(
+        &self,
+        centre: usize,
+        pos: DVec2,
+        radius: f64,
+        exclude: u32,
+    ) -> bool {
+        self.block_overlaps(centre, pos, radius, self.skipped_slot(exclude))
+    }
+
+    /// The slot of particle `id`, `usize::MAX` when it has none: ids are
+    /// unique, so skipping its slot skips it, without reading ids in the
+    /// scan.
+    #[inline(always)]
+    fn skipped_slot(&self, id: u32) -> usize {
+        match self.home.get(id as usize) {
+            Some(&slot) if slot != NONE => slot as usize,
+            _ => usize::MAX,
+        }
+    }
+
+    /// The 3 × 3 block around the interior cell `centre`, without the slot
+    /// `skip`.
+    #[inline(always)]
+    fn block_overlaps(&self, centre: usize, pos: DVec2, radius: f64, skip: usize) -> bool {
+        let stride = self.layout.dims().0 as usize;
+        debug_assert!(centre + stride + 1 < self.count.len());
+        let reach = radius + self.max_radius;
+        let reach2 = reach * reach;
+        #[cfg(target_arch = "x86_64")]
+        if self.wide && self.capacity == 4 {
+            // SAFETY: `wide` is set only where the processor has AVX;
+            // the block is interior (the caller's contract).
+            return unsafe { self.block_overlaps_avx(centre, stride, pos, radius, reach2, skip) };
+        }
+        block_order!(centre, stride, |cell| {
+            self.cell_overlaps(cell, pos, radius, reach2, skip, None)
+        })
     }
 
     /// The 3 × 3 block around the interior cell `centre` of a grid of
