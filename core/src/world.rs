@@ -144,7 +144,9 @@ impl World {
     /// active particle other than `exclude`.
     #[inline(always)]
     pub fn disc_overlaps(&self, p: DVec2, r: f64, exclude: u32) -> bool {
-        self.disc_overlaps_at(p, self.grid.layout().raw_coords(p), r, exclude)
+        let coords = self.grid.layout().raw_coords(p);
+        let interior = self.grid.layout().interior_index(coords);
+        self.disc_overlaps_at(p, (coords, interior), r, exclude)
     }
 
     /// A trial move of particle `i` to `to`, located in the grid.
@@ -166,30 +168,35 @@ impl World {
     #[inline(always)]
     pub fn trial_overlaps(&self, trial: &Trial) -> bool {
         let i = trial.particle();
-        let (p, r) = (trial.to(), self.particles.radius[i]);
-        let Some(cell) = trial.interior else {
-            return self.disc_overlaps_at(p, trial.cell, r, i as u32);
-        };
-        debug_assert_eq!(Some(cell), self.grid.layout().interior_index(trial.cell));
-        if self.scene.has_pieces() {
-            let pieces = self.scene.pieces_of_cell(cell);
-            if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
-                return true;
-            }
-        }
-        self.grid.overlaps_any_interior(cell, p, r, i as u32)
+        let at = (trial.cell, trial.interior);
+        self.disc_overlaps_at(trial.to(), at, self.particles.radius[i], i as u32)
     }
 
+    /// [`World::disc_overlaps`] with `p` located: its raw grid coordinates
+    /// and, when interior, its cell's index (found once per trial).
     #[inline(always)]
-    fn disc_overlaps_at(&self, p: DVec2, coords: (i32, i32), r: f64, exclude: u32) -> bool {
+    fn disc_overlaps_at(
+        &self,
+        p: DVec2,
+        (coords, interior): ((i32, i32), Option<usize>),
+        r: f64,
+        exclude: u32,
+    ) -> bool {
         debug_assert_eq!(coords, self.grid.layout().raw_coords(p));
+        debug_assert_eq!(interior, self.grid.layout().interior_index(coords));
         if self.scene.has_pieces() {
-            let pieces = self.scene.pieces_near_cell(coords);
+            let pieces = match interior {
+                Some(cell) => self.scene.pieces_of_cell(cell),
+                None => self.scene.pieces_near_cell(coords),
+            };
             if !pieces.is_empty() && self.scene.pieces_overlap(pieces, p, r) {
                 return true;
             }
         }
-        self.grid.overlaps_any_at(coords, p, r, exclude)
+        match interior {
+            Some(cell) => self.grid.overlaps_any_interior(cell, p, r, exclude),
+            None => self.grid.overlaps_any_at(coords, p, r, exclude),
+        }
     }
 
     /// Puts a waiting particle into the system at `p` (no overlap check).
