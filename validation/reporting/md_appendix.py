@@ -289,9 +289,18 @@ def round_flat_table(f: Study) -> str:
         "| H/d | round (`md-mono-round/`) | flat (`md-mono-flat/`) | flat / round − 1 | difference (SE) |",
         "|---|---|---|---|---|",
     ]
-    for h, a, b in by_height(r.summary["points"], f.summary["points"]):
-        rows.append(f"| {h:g} | {fmt(*a)} | {fmt(*b)} | {100 * (b[0] / a[0] - 1):+.1f}% | {z_diff(b, a):+.1f} |")
+    rows += compared_rows(r, f)
     return "\n".join(rows) + f"\n\nThe round column is `{MD_ROUND}/`'s curve (run on {r.date} at commit {r.commit})."
+
+
+def compared_rows(base: Study, other: Study, scale: float = 1.0) -> list[str]:
+    """Table rows of `other`'s `J_a/J_o` against `base`'s at the heights both
+    ran (heights over `scale`): both values, the relative difference and the
+    difference in standard errors."""
+    return [
+        f"| {h / scale:.4g} | {fmt(*a)} | {fmt(*b)} | {100 * (b[0] / a[0] - 1):+.1f}% | {z_diff(b, a):+.1f} |"
+        for h, a, b in by_height(base.summary["points"], other.summary["points"])
+    ]
 
 
 # The obstacle hypothesis changes only the obstacle, which a reference run
@@ -474,11 +483,7 @@ def block_md_hypotheses_by_height() -> str:
             f"| {unit} | `{base_name}/` | hypothesis | difference | (SE) |",
             "|---|---|---|---|---|",
         ]
-        for height, a, b in by_height(base.summary["points"], h.summary["points"]):
-            rows.append(
-                f"| {height / scale:.3g} | {fmt(*a)} | {fmt(*b)} | {100 * (b[0] / a[0] - 1):+.1f}% | {z_diff(b, a):+.1f} |"
-            )
-        parts.append("\n".join(rows))
+        parts.append("\n".join(rows + compared_rows(base, h, scale)))
     return "\n\n".join(parts)
 
 

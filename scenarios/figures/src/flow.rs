@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use discflow_scenarios::results::{MeanErr, PointSummary, Summary};
+use discflow_scenarios::results::{CompanionSummary, MeanErr, PointSummary, Summary};
 use discflow_scenarios::{RunError, Study};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,6 +19,12 @@ fn y_of(p: &PointSummary, normalized: bool) -> MeanErr {
     } else {
         p.flow_rate
     }
+}
+
+/// Point `p`'s companion `name` where it is drawn: not where most of its
+/// replicas clogged (its mean is that of the few that flowed).
+fn drawn_companion<'a>(p: &'a PointSummary, name: &str) -> Option<&'a CompanionSummary> {
+    p.companions.get(name).filter(|c| !c.mostly_clogged())
 }
 
 /// `flow.png`: `J` (or `J_a/J_o` with `[normalize]`) against the swept
@@ -183,10 +189,7 @@ impl FlowFigure<'_> {
                 .points
                 .iter()
                 .filter_map(|(x, i)| {
-                    let c = self.summary.points[*i].companions.get(first)?;
-                    if c.mostly_clogged() {
-                        return None;
-                    }
+                    let c = drawn_companion(&self.summary.points[*i], first)?;
                     Some((*x, c.normalized?.mean?))
                 })
                 .collect();
@@ -234,10 +237,7 @@ impl FlowFigure<'_> {
                 .points
                 .iter()
                 .filter_map(|(x, i)| {
-                    let s = summary.points[*i].companions.get(name)?;
-                    if s.mostly_clogged() {
-                        return None;
-                    }
+                    let s = drawn_companion(&summary.points[*i], name)?;
                     Some((
                         *x,
                         if normalized {
