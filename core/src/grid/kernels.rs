@@ -141,6 +141,43 @@ pub(super) unsafe fn line_hits_avx(line: &Line, pos: DVec2, reach2: f64) -> u32 
     }
 }
 
+/// [`line_hits`] by the minimum image of a periodic box: which of the four
+/// centres of `line` lie closer to `pos` than `sqrt(reach2)` across the
+/// box's edges. Each lane performs the operations of
+/// [`Periodic::image_squared`] (a shift by the box where the separation
+/// passes half of it, then the squared length), so the answer equals that
+/// test's slot by slot, bit for bit.
+///
+/// # Safety
+/// The processor has AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+pub(super) unsafe fn line_hits_image_avx(
+    line: &Line,
+    pos: DVec2,
+    reach2: f64,
+    per: &Periodic,
+) -> u32 {
+    use std::arch::x86_64::*;
+    // SAFETY: `Line` is 64-byte aligned, so both halves are 32-byte aligned.
+    unsafe {
+        let image = |p: f64, c: *const f64, size: f64, half: f64| {
+            let d = _mm256_sub_pd(_mm256_set1_pd(p), _mm256_load_pd(c));
+            let size = _mm256_set1_pd(size);
+            let half = _mm256_set1_pd(half);
+            let sub = _mm256_and_pd(_mm256_cmp_pd::<_CMP_GT_OQ>(d, half), size);
+            let minus_half = _mm256_sub_pd(_mm256_setzero_pd(), half);
+            let add = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d, minus_half), size);
+            _mm256_add_pd(_mm256_sub_pd(d, sub), add)
+        };
+        let dx = image(pos.x, line.x.as_ptr(), per.size.x, per.half.x);
+        let dy = image(pos.y, line.y.as_ptr(), per.size.y, per.half.y);
+        let d2 = _mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy));
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(d2, _mm256_set1_pd(reach2))) as u32
+    }
+}
+
 /// `$test` for each cell of the 3 × 3 block around `$centre` (rows
 /// `$stride` apart) until one is true: the centre row first, where the
 /// nearest neighbours most likely are. The test is pasted in, once per cell
@@ -303,6 +340,44 @@ mod tests {
                 let avx = unsafe { line_hits_avx(&line, pos, reach * reach) };
                 assert_eq!(avx, want, "{line:?} at {pos}");
             }
+        }
+    }
+
+    /// The minimum-image line test against [`Periodic::image_squared`] slot
+    /// by slot: centres across the edges and inside, near the threshold,
+    /// and unused slots.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn simd_image_line_test_equals_the_scalar_one() {
+        if !has_avx() {
+            return;
+        }
+        let area = crate::geometry::Aabb::new(DVec2::ZERO, DVec2::new(12.5, 9.0));
+        let layout = super::super::GridLayout::periodic(area, 1.0).unwrap();
+        let per = layout.periodicity().unwrap();
+        let mut rng = crate::rng::stream(31, 0);
+        let mut u = || crate::rng::uniform(&mut rng);
+        let wrap = |v: f64, size: f64| v - size * (v / size).floor();
+        for k in 0..200_000 {
+            let pos = DVec2::new(12.5 * u() - 0.2, 9.0 * u() - 0.2);
+            let reach = 0.1 + u();
+            let mut line = EMPTY_LINE;
+            for lane in 0..4 {
+                if k % 5 == lane {
+                    continue; // unused: at infinity
+                }
+                let angle = std::f64::consts::TAU * u();
+                let r = reach * (1.0 + (u() - 0.5) * 1e-15);
+                line.x[lane] = wrap(pos.x + r * angle.cos(), 12.5);
+                line.y[lane] = wrap(pos.y + r * angle.sin(), 9.0);
+            }
+            let want = (0..4).fold(0, |bits, lane| {
+                let d = pos - DVec2::new(line.x[lane], line.y[lane]);
+                bits | (u32::from(per.image_squared(d) < reach * reach) << lane)
+            });
+            // SAFETY: AVX was detected.
+            let avx = unsafe { line_hits_image_avx(&line, pos, reach * reach, per) };
+            assert_eq!(avx, want, "{line:?} at {pos}");
         }
     }
 

@@ -9,9 +9,9 @@
 
 use glam::DVec2;
 
-#[cfg(target_arch = "x86_64")]
-use super::kernels::line_hits_avx;
 use super::kernels::{block_order, line_hits, line_within};
+#[cfg(target_arch = "x86_64")]
+use super::kernels::{line_hits_avx, line_hits_image_avx};
 use super::layout::{Periodic, neighbours};
 use super::storage::{CellGrid, NONE, Slot};
 
@@ -131,21 +131,19 @@ impl CellGrid {
         // Every line of the block tested, no branch between them: bit
         // 4 j + k for slot k of the block's j-th line.
         let first = centre - stride - 1;
-        let (own_line, own) = (skip >> 2, 1u32 << (skip & 3));
         let mut all = 0u64;
         macro_rules! scan {
             ($($j:literal: $line:expr),+) => {$(
-                let line = $line;
                 // SAFETY: the caller guarantees the block exists and AVX.
-                let hits = unsafe { line_hits_avx(self.lines.get_unchecked(line), pos, reach2) };
-                // the moving disc's own slot always passes the shared test
-                let hits = if line == own_line { hits & !own } else { hits };
+                let hits = unsafe { line_hits_avx(self.lines.get_unchecked($line), pos, reach2) };
                 all |= u64::from(hits) << (4 * $j);
             )+};
         }
         scan!(0: first, 1: first + 1, 2: first + 2,
               3: centre - 1, 4: centre, 5: centre + 1,
               6: centre + stride - 1, 7: centre + stride, 8: centre + stride + 1);
+        // the moving disc's own slot always passes the shared test
+        let all = all & !own_bit(first, stride, skip);
         if self.min_radius == self.max_radius && radius == self.max_radius {
             // every disc of the same radius: the shared test was exact
             return all != 0;
@@ -174,6 +172,51 @@ impl CellGrid {
             let j = bit >> 2;
             let slot = ((rows[j / 3] + j % 3) << 2) + (bit & 3);
             if self.slot_overlaps(slot, pos, radius, DVec2::length_squared) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// The nine cells `cells` of a periodic grid of capacity 4 around an
+    /// edge cell (wrapped across the box), without the slot `skip`, by the
+    /// minimum image: every line tested with no branch between them, as
+    /// [`CellGrid::block_overlaps_avx`] does inside.
+    ///
+    /// # Safety
+    /// The cells exist; the capacity is 4; the processor has AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    unsafe fn edge_block_overlaps_avx(
+        &self,
+        cells: &[usize; 9],
+        pos: DVec2,
+        radius: f64,
+        reach2: f64,
+        skip: usize,
+        per: &Periodic,
+    ) -> bool {
+        debug_assert!(self.capacity == 4 && cells.iter().all(|&c| c < self.lines.len()));
+        let mut all = 0u64;
+        for (j, &line) in cells.iter().enumerate() {
+            // SAFETY: the caller guarantees the cells exist and AVX.
+            let hits =
+                unsafe { line_hits_image_avx(self.lines.get_unchecked(line), pos, reach2, per) };
+            all |= u64::from(hits) << (4 * j);
+        }
+        if let Some(j) = cells.iter().position(|&line| line == skip >> 2) {
+            // the moving disc's own slot always passes the shared test
+            all &= !(1 << (4 * j + (skip & 3)));
+        }
+        if self.min_radius == self.max_radius && radius == self.max_radius {
+            // every disc of the same radius: the shared test was exact
+            return all != 0;
+        }
+        while all != 0 {
+            let bit = all.trailing_zeros() as usize;
+            all &= all - 1;
+            let slot = (cells[bit >> 2] << 2) + (bit & 3);
+            if self.slot_overlaps(slot, pos, radius, |d| per.image_squared(d)) {
                 return true;
             }
         }
@@ -248,6 +291,16 @@ impl CellGrid {
         let (nx, ny) = self.layout.dims();
         if let Some(per) = self.layout.periodicity() {
             let xs = neighbours(cx, nx);
+            #[cfg(target_arch = "x86_64")]
+            if self.wide && self.capacity == 4 {
+                let ys = neighbours(cy, ny);
+                let cells = std::array::from_fn(|j| (ys[j / 3] * nx + xs[j % 3]) as usize);
+                // SAFETY: `wide` is set only where the processor has AVX;
+                // the cells are the grid's (wrapped into it).
+                return unsafe {
+                    self.edge_block_overlaps_avx(&cells, pos, radius, reach2, skip, per)
+                };
+            }
             for iy in neighbours(cy, ny) {
                 let row = (iy * nx) as usize;
                 for ix in xs {
@@ -351,6 +404,24 @@ impl CellGrid {
     }
 }
 
+/// The bit of slot `skip` in a block mask of [`CellGrid::block_overlaps_avx`]
+/// (bit 4 j + k for slot k of the block's j-th line, rows `stride` apart
+/// from the line `first`), 0 when its line is not in the block: found once
+/// a block, where a test per line costs four instructions a line. A grid
+/// with an interior has at least three cells a row, so a line `c < 3`
+/// past a row's first is in that row.
+#[inline(always)]
+fn own_bit(first: usize, stride: usize, skip: usize) -> u64 {
+    let rel = (skip >> 2).wrapping_sub(first);
+    let row = usize::from(rel >= stride) + usize::from(rel >= 2 * stride);
+    let col = rel.wrapping_sub(row * stride);
+    if col < 3 {
+        1 << (4 * (3 * row + col) + (skip & 3))
+    } else {
+        0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::GridLayout;
@@ -364,6 +435,31 @@ mod tests {
 
     fn periodic(area: Aabb, n: usize) -> CellGrid {
         CellGrid::new(GridLayout::periodic(area, 1.0).unwrap(), n)
+    }
+
+    #[test]
+    fn own_bit_marks_the_slot_where_its_line_is_in_the_block() {
+        for stride in [3usize, 4, 7] {
+            let centre = 2 * stride + 2;
+            let first = centre - stride - 1;
+            let block: Vec<usize> = (0..3)
+                .flat_map(|row| (0..3).map(move |col| first + row * stride + col))
+                .collect();
+            for line in 0..6 * stride + 6 {
+                for k in 0..4 {
+                    let want = block
+                        .iter()
+                        .position(|&l| l == line)
+                        .map_or(0, |j| 1u64 << (4 * j + k));
+                    assert_eq!(
+                        own_bit(first, stride, 4 * line + k),
+                        want,
+                        "{stride} {line} {k}"
+                    );
+                }
+            }
+            assert_eq!(own_bit(first, stride, usize::MAX), 0);
+        }
     }
 
     #[test]
