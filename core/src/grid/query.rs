@@ -425,6 +425,7 @@ fn opaque(mut x: u64) -> u64 {
 /// a block, where a test per line costs four instructions a line. A grid
 /// with an interior has at least three cells a row, so a line `c < 3`
 /// past a row's first is in that row.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 #[inline(always)]
 fn own_bit(first: usize, stride: usize, skip: usize) -> u64 {
     let rel = (skip >> 2).wrapping_sub(first);
