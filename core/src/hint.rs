@@ -18,3 +18,17 @@ pub(crate) fn prefetch<T>(data: &[T], i: usize) {
         let _ = (data, i);
     }
 }
+
+/// `x` unchanged, through an empty `asm!` the optimiser cannot see into
+/// (no instruction is emitted): what it computes from `x` it cannot fold
+/// with what it knows of `x`, nor vectorize. Used where the compiler's
+/// rewriting would make a hot loop slower (see the callers).
+#[inline(always)]
+pub(crate) fn opaque(mut x: u64) -> u64 {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: an empty template reads and writes nothing but `x`.
+    unsafe {
+        std::arch::asm!("/* {0} */", inout(reg) x, options(pure, nomem, nostack, preserves_flags));
+    }
+    x
+}

@@ -168,8 +168,31 @@ impl World {
     #[inline(always)]
     pub fn trial_overlaps(&self, trial: &Trial) -> bool {
         let i = trial.particle();
+        let r = self.particles.radius[i];
+        // Most trial moves stay in the particle's own cell (19 in 20 at
+        // the paper's steps), and that cell is known from the grid long
+        // before the target's own floor and index are. A branch on it,
+        // guessed right, lets the scan start from the cell known early:
+        // the same block, so the same answer. The test is made opaque so
+        // that the compiler cannot replace one cell by the other (nor the
+        // branch by a select, which would wait for both).
+        let home = self.grid.home_cell(i);
+        if trial
+            .interior
+            .is_some_and(|cell| crate::hint::opaque((cell ^ home) as u64) == 0)
+        {
+            return self.disc_overlaps_at(trial.to(), (trial.cell, Some(home)), r, i as u32);
+        }
+        self.trial_overlaps_elsewhere(trial, r)
+    }
+
+    /// [`World::trial_overlaps`] for a target outside the particle's cell,
+    /// or near the edge of the grid.
+    #[cold]
+    #[inline(never)]
+    fn trial_overlaps_elsewhere(&self, trial: &Trial, r: f64) -> bool {
         let at = (trial.cell, trial.interior);
-        self.disc_overlaps_at(trial.to(), at, self.particles.radius[i], i as u32)
+        self.disc_overlaps_at(trial.to(), at, r, trial.particle() as u32)
     }
 
     /// [`World::disc_overlaps`] with `p` located: its raw grid coordinates

@@ -136,7 +136,10 @@ impl CellGrid {
             ($($j:literal: $line:expr),+) => {$(
                 // SAFETY: the caller guarantees the block exists and AVX.
                 let hits = unsafe { line_hits_avx(self.lines.get_unchecked($line), pos, reach2) };
-                all |= opaque(u64::from(hits)) << (4 * $j);
+                // through `opaque`: built for AVX-512, the compiler turned these
+                // nine shifts into a vector fed by a chain of eight inserts,
+                // and the scan ran about 20% slower than the plain shifts
+                all |= crate::hint::opaque(u64::from(hits)) << (4 * $j);
             )+};
         }
         scan!(0: first, 1: first + 1, 2: first + 2,
@@ -402,21 +405,6 @@ impl CellGrid {
         }
         n
     }
-}
-
-/// `x` unchanged, through an empty `asm!` the optimiser cannot see into:
-/// it emits no instruction. Where the processor has AVX-512 (a build for
-/// it), the optimiser otherwise turns the nine shifts that gather a block's
-/// hits into a vector, fed by a chain of eight inserts, and the scan runs
-/// about 20% slower than the plain shifts.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn opaque(mut x: u64) -> u64 {
-    // SAFETY: an empty template reads and writes nothing but `x`.
-    unsafe {
-        std::arch::asm!("/* {0} */", inout(reg) x, options(pure, nomem, nostack, preserves_flags));
-    }
-    x
 }
 
 /// The bit of slot `skip` in a block mask of [`CellGrid::block_overlaps_avx`]
