@@ -147,14 +147,20 @@ impl CellGrid {
               6: centre + stride - 1, 7: centre + stride, 8: centre + stride + 1);
         // the moving disc's own slot always passes the shared test
         let all = all & !own_bit(first, stride, skip);
-        if self.min_radius == self.max_radius && radius == self.max_radius {
-            // every disc of the same radius: the shared test was exact
+        if self.shared_test_exact(radius) {
             return all != 0;
         }
         if all == 0 {
             return false;
         }
         self.block_hits_overlap(centre, stride, all, pos, radius)
+    }
+
+    /// Whether the shared test against the largest radius was exact for a
+    /// disc of `radius`: every disc in the grid, and this one, of the same.
+    #[inline(always)]
+    fn shared_test_exact(&self, radius: f64) -> bool {
+        self.min_radius == self.max_radius && radius == self.max_radius
     }
 
     /// Whether one of the block's slots whose bits are set in `all` (see
@@ -164,17 +170,33 @@ impl CellGrid {
         &self,
         centre: usize,
         stride: usize,
-        mut all: u64,
+        all: u64,
         pos: DVec2,
         radius: f64,
     ) -> bool {
         let rows = [centre - stride - 1, centre - 1, centre + stride - 1];
+        let line = |j: usize| rows[j / 3] + j % 3;
+        self.hits_overlap(all, line, pos, radius, DVec2::length_squared)
+    }
+
+    /// Whether one of the slots whose bits are set in `all` (bit 4 j + k
+    /// for slot k of line `line(j)`: the shared test's candidates)
+    /// overlaps the disc, each by its own radius, `length2` measuring the
+    /// separation.
+    #[inline(always)]
+    fn hits_overlap(
+        &self,
+        mut all: u64,
+        line: impl Fn(usize) -> usize,
+        pos: DVec2,
+        radius: f64,
+        length2: impl Fn(DVec2) -> f64,
+    ) -> bool {
         while all != 0 {
             let bit = all.trailing_zeros() as usize;
             all &= all - 1;
-            let j = bit >> 2;
-            let slot = ((rows[j / 3] + j % 3) << 2) + (bit & 3);
-            if self.slot_overlaps(slot, pos, radius, DVec2::length_squared) {
+            let slot = (line(bit >> 2) << 2) + (bit & 3);
+            if self.slot_overlaps(slot, pos, radius, &length2) {
                 return true;
             }
         }
@@ -211,19 +233,10 @@ impl CellGrid {
             // the moving disc's own slot always passes the shared test
             all &= !(1 << (4 * j + (skip & 3)));
         }
-        if self.min_radius == self.max_radius && radius == self.max_radius {
-            // every disc of the same radius: the shared test was exact
+        if self.shared_test_exact(radius) {
             return all != 0;
         }
-        while all != 0 {
-            let bit = all.trailing_zeros() as usize;
-            all &= all - 1;
-            let slot = (cells[bit >> 2] << 2) + (bit & 3);
-            if self.slot_overlaps(slot, pos, radius, |d| per.image_squared(d)) {
-                return true;
-            }
-        }
-        false
+        self.hits_overlap(all, |j| cells[j], pos, radius, |d| per.image_squared(d))
     }
 
     /// Whether one of the slots of line `line` whose bits are set in `hits`
@@ -242,14 +255,13 @@ impl CellGrid {
             // the moving disc's own slot always passes the shared test
             hits &= !(1 << (skip & 3));
         }
-        while hits != 0 {
-            let slot = (line << 2) + hits.trailing_zeros() as usize;
-            hits &= hits - 1;
-            if self.slot_overlaps(slot, pos, radius, DVec2::length_squared) {
-                return true;
-            }
-        }
-        false
+        self.hits_overlap(
+            u64::from(hits),
+            |_| line,
+            pos,
+            radius,
+            DVec2::length_squared,
+        )
     }
 
     /// Whether the disc overlaps a particle in `cell` other than slot
