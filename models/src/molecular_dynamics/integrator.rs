@@ -7,6 +7,7 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 use super::MolecularDynamics;
+use super::awake::with_pool_awake;
 use super::drift::{DriftContext, Stale, fastest, kick, kick_and_drift};
 use super::forces::{Fixed, ForceScratch, accelerations};
 use crate::neighbor_list::NeighborList;
@@ -192,12 +193,31 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         Ok(())
     }
 
+    /// A step split over the threads keeps the pool's other threads awake
+    /// from its start to its end ([`with_pool_awake`]).
+    fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
+        if self.split() {
+            with_pool_awake(|| self.step_here(world, rng, events))
+        } else {
+            self.step_here(world, rng, events)
+        }
+    }
+}
+
+impl<C: ?Sized + ContactLaw> MdDynamics<C> {
+    /// One step of velocity Verlet.
+    ///
     /// Between builds the world's grid holds each disc where the list last
     /// saw it (the drift does not move it there); a reinjection's room
     /// check reads the grid, so it is brought up to date before any disc
     /// comes back in (a step in a few hundred, in the paper's hopper), and
     /// no result depends on the skin or the list's schedule.
-    fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<()> {
+    fn step_here(
+        &mut self,
+        world: &mut World,
+        rng: &mut SimRng,
+        events: &mut Events,
+    ) -> Result<()> {
         self.step += 1;
         // who came back in (their references are stale), and whether one
         // went out to wait (the list must lose it)

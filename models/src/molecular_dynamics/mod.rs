@@ -3,6 +3,7 @@
 //! and the registry of integrators compiled for a contact law
 //! ([`MdKernel`], [`crate::molecular_dynamics_kernel!`]).
 
+mod awake;
 mod drift;
 mod forces;
 mod integrator;
