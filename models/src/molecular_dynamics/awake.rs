@@ -11,20 +11,47 @@
 //! runtimes spin before they sleep, the other threads are given a task
 //! that runs whatever work is pending ([`rayon::yield_now`]) until the
 //! step is over.
+//!
+//! Only while the step is the only one split in the process: replicas
+//! that share a pool (a sweep of large replicas) keep every thread busy
+//! anyway, and a thread that took up one step's waiting task in the
+//! middle of another replica's step would hold that step up (4 replicas of
+//! 32,768 discs on 2 threads ran 12% slower with it).
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// How long a thread kept awake waits with nothing to run before it gives
 /// up (a list build, which runs on one thread, takes milliseconds).
 const IDLE_MAX: Duration = Duration::from_micros(200);
 
-/// Runs `step` on this thread with the other threads of the current pool
-/// kept awake until it returns (or until they have had nothing to run
+/// How many split steps are under way in the process.
+static IN_FLIGHT: AtomicUsize = AtomicUsize::new(0);
+
+/// Counts a step in [`IN_FLIGHT`] while it lives (a panic included).
+struct InFlight;
+
+impl InFlight {
+    /// Counts one more; says whether it is the only one.
+    fn enter() -> (Self, bool) {
+        (Self, IN_FLIGHT.fetch_add(1, Ordering::AcqRel) == 0)
+    }
+}
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        IN_FLIGHT.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// Runs `step` on this thread, with the other threads of the current pool
+/// kept awake until it returns when it is the only split step under way
+/// (they stop when another starts, or when they have had nothing to run
 /// for [`IDLE_MAX`]). Changes nothing that the step computes.
 pub(super) fn with_pool_awake<R: Send>(step: impl FnOnce() -> R + Send) -> R {
     let threads = rayon::current_num_threads();
-    if threads < 2 {
+    let (_counted, alone) = InFlight::enter();
+    if threads < 2 || !alone {
         return step();
     }
     let done = AtomicBool::new(false);
@@ -40,17 +67,17 @@ pub(super) fn with_pool_awake<R: Send>(step: impl FnOnce() -> R + Send) -> R {
     })
 }
 
-/// Runs pending work until `done`, or until there has been none for
-/// [`IDLE_MAX`]. On the step's own thread (which takes it up when it
-/// finds it first) it returns at once. It never waits for anything but
-/// time: a thread that took it up while it waited for other work (several
-/// replicas sharing the pool) gets back to that work soon.
+/// Runs pending work until `done`, until another split step starts, or
+/// until there has been none for [`IDLE_MAX`]. On the step's own thread
+/// (which takes it up when it finds it first) it returns at once. It
+/// never waits for anything but time and those flags, so a thread that
+/// took it up while it waited for other work gets back to that soon.
 fn keep_awake(done: &AtomicBool, caller: Option<usize>) {
     if rayon::current_thread_index() == caller {
         return;
     }
     let mut idle_since: Option<Instant> = None;
-    while !done.load(Ordering::Acquire) {
+    while !done.load(Ordering::Acquire) && IN_FLIGHT.load(Ordering::Acquire) == 1 {
         if rayon::yield_now() == Some(rayon::Yield::Executed) {
             idle_since = None;
             continue;
