@@ -9,7 +9,7 @@
 use discflow::core::invariants::{self, Expectations};
 use discflow::core::rng::run_seed;
 use discflow::core::sites::{EXIT, OCCUPIED, OPEN};
-use discflow::core::{ParticleState, Site, World};
+use discflow::core::{DVec2, ParticleState, Site, World};
 use discflow::scenarios::{self, LoadedScenario, Override, replica};
 
 fn load(text: &str, sets: &[&str]) -> LoadedScenario {
@@ -241,6 +241,34 @@ fn the_paper_hopper_and_the_cut_hopper_rasterise_site_by_site() {
         for y in exits {
             assert!(y < 13.5 && y >= 13.5 - h, "exit row at {y}");
         }
+    }
+}
+
+/// A flat floor on the square lattice: the row under the floor only
+/// touches it, so its sites are clear of the boundaries; only those under
+/// the outlet are exits. The ones under the box's outer corners are
+/// reached by a diagonal hop that passes through the corner, and are not.
+#[test]
+fn a_flat_floor_on_the_square_lattice_has_exits_under_its_outlet_only() {
+    let text = std::fs::read_to_string("scenarios/lattice/void-hgd-hopper.toml").unwrap();
+    // a floor at y = 0 (rows at 0.5 + j): the row at -0.5 touches it
+    let box_ = load(
+        &text,
+        &[
+            "boundaries.0.left=[[-1.5, 0.0], [-24.5, 0.0], [-24.5, 100.0]]",
+            "boundaries.0.right=[[1.5, 0.0], [25.5, 0.0], [25.5, 100.0]]",
+        ],
+    );
+    for loaded in [box_, load(&text, &[])] {
+        check_raster(&loaded);
+        let set = loaded.sites.as_ref().unwrap();
+        let exits: Vec<DVec2> = (0..set.rows())
+            .flat_map(|r| set.columns(r).map(move |c| Site::new(r, c)))
+            .filter(|&s| set.flags(set.slot(s)) & EXIT != 0)
+            .map(|s| set.position(s))
+            .collect();
+        let xs: Vec<f64> = exits.iter().map(|p| p.x).collect();
+        assert_eq!(xs, [-1.0, 0.0, 1.0], "{exits:?}");
     }
 }
 

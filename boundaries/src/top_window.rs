@@ -1,7 +1,7 @@
 //! Reinjection at the top border (SPEC §2.4).
 
 use discflow_core::error::{finite, positive};
-use discflow_core::sites::{EXIT, OPEN};
+use discflow_core::sites::{EXIT, OPEN, Site};
 use discflow_core::{
     DVec2, FieldError, PluginInfo, PluginKind, Reinjection, Scene, SimRng, World, inventory, rng,
 };
@@ -36,10 +36,10 @@ pub struct TopWindow {
     pub attempts: u32,
     #[serde(skip)]
     resolved: Option<(f64, f64, f64)>,
-    /// On sites: the centres of the window's sites, found at the first
+    /// On sites: the window's sites and their centres, found at the first
     /// reinjection.
     #[serde(skip)]
-    sites: Option<Vec<DVec2>>,
+    sites: Option<Vec<(Site, DVec2)>>,
 }
 
 fn default_attempts() -> u32 {
@@ -104,16 +104,18 @@ impl Reinjection for TopWindow {
         let (x0, x1, top) = self
             .resolved
             .expect("TopWindow::setup runs before reinject");
-        if world.sites().is_some() {
+        if let Some(sites) = world.sites() {
             let window = self
                 .sites
                 .get_or_insert_with(|| window_sites(world, x0, x1, top));
             if window.is_empty() {
                 return None;
             }
+            // the same test as `world.overlaps(i, p)` at a site's centre,
+            // without locating the site again
             for _ in 0..self.attempts {
-                let p = window[rng::below(rng, window.len() as u32) as usize];
-                if !world.overlaps(i, p) {
+                let (site, p) = window[rng::below(rng, window.len() as u32) as usize];
+                if sites.free_for(i, site) {
                     return Some(p);
                 }
             }
@@ -131,19 +133,19 @@ impl Reinjection for TopWindow {
 }
 
 /// The open sites of the highest row that has any with `x0 <= x <= x1`
-/// (below `top`): their centres.
-fn window_sites(world: &World, x0: f64, x1: f64, top: f64) -> Vec<DVec2> {
+/// (below `top`), with their centres.
+fn window_sites(world: &World, x0: f64, x1: f64, top: f64) -> Vec<(Site, DVec2)> {
     let Some(sites) = world.sites() else {
         return Vec::new();
     };
     let set = sites.set();
     for row in (0..set.rows()).rev() {
-        let found: Vec<DVec2> = set
+        let found: Vec<(Site, DVec2)> = set
             .columns(row)
-            .map(|col| discflow_core::Site::new(row, col))
+            .map(|col| Site::new(row, col))
             .filter(|&s| set.flags(set.slot(s)) & (OPEN | EXIT) == OPEN)
-            .map(|s| set.position(s))
-            .filter(|p| p.x >= x0 && p.x <= x1 && p.y < top)
+            .map(|s| (s, set.position(s)))
+            .filter(|(_, p)| p.x >= x0 && p.x <= x1 && p.y < top)
             .collect();
         if !found.is_empty() {
             return found;

@@ -15,6 +15,8 @@
 //!   another's, in standard errors too;
 //! - [`BeverlooFit`] (a study analysis): Beverloo's law fitted to the flow
 //!   rate against the orifice width;
+//! - [`KinematicFit`] (a study analysis): the kinematic model fitted to a
+//!   velocity field, the spreading length `b` of the flow above an orifice;
 //! - [`LatticeCurrent`]: a lattice model's hop rate and current down;
 //! - [`LatticeDensity`]: the occupied fraction of a lattice region over time;
 //! - [`Pressure`]: the pressure of hard discs in a periodic box, from the
@@ -36,6 +38,7 @@ pub mod flow_rate;
 pub mod frame_file;
 pub mod histogram;
 pub mod hit_statistics;
+pub mod kinematic_fit;
 pub mod lattice_current;
 pub mod lattice_density;
 pub mod pressure;
@@ -52,6 +55,7 @@ pub use fields::{Fields, FieldsResult};
 pub use flow_rate::{FlowRate, FlowRateResult};
 pub use histogram::{Ccdf, CcdfBand, Histogram, Pooled};
 pub use hit_statistics::{HitStatistics, HitStatisticsResult};
+pub use kinematic_fit::KinematicFit;
 pub use lattice_current::{LatticeCurrent, LatticeCurrentResult};
 pub use lattice_density::{LatticeDensity, LatticeDensityResult};
 pub use pressure::{Pressure, PressureResult};

@@ -9,12 +9,14 @@ import csv
 import math
 import re
 
-from .folders import folder
+from .folders import folder, study
 from .stats import fmt, line as fit_line
 
 FIELDS = "fields-tetris"
 AVALANCHES = ("avalanches-tetris", "avalanches-md")
 BEVERLOO = ("beverloo-tetris", "beverloo-md")
+# the lattice models' discharge, campaign folders (summary.json)
+BEVERLOO_LATTICE = ("beverloo-lattice-tetris", "beverloo-void")
 NUMBER = r"(-?[\d.]+(?:e-?\d+)?)"
 
 
@@ -34,6 +36,10 @@ RUN_ON = re.compile(r"Run on (\d{4}-\d\d-\d\d) with the code of\D*?\b([0-9a-f]{7
 
 def source(name: str, *files: str) -> str:
     listed = ", ".join(f"`{f}`" for f in files)
+    s = study(name)
+    if s is not None:
+        # a campaign folder: its run.json says when and with what
+        return f"From `validation/{name}/` ({listed}; run on {s.date} at commit {s.commit}; `validation/{name}/args` has the command)."
     readme = folder(name) / "README.md"
     m = RUN_ON.search(readme.read_text()) if readme.is_file() else None
     when = f"run on {m.group(1)} at commit {m.group(2)}" if m else "the README has no date and commit"
@@ -143,7 +149,16 @@ def beverloo_curve(name: str) -> tuple[list[float], list[float], list[float]]:
 
 
 def discflow_fits(name: str) -> list[dict]:
-    """The BeverlooFit analyses of the run, as fits.txt keeps them."""
+    """The BeverlooFit analyses of the run: from its summary.json (a
+    campaign folder), else as fits.txt keeps them."""
+    s = study(name)
+    if s is not None:
+        fits = []
+        for label, result in s.summary["analyses"].items():
+            if label.startswith("BeverlooFit"):
+                (fit,) = result["fits"]
+                fits.append({"label": label, **{k: fit.get(k) for k in ("C", "C_stderr", "k", "k_stderr", "beta", "beta_stderr", "chi2", "dof")}})
+        return fits
     fits = []
     for line in (folder(name) / "fits.txt").read_text().splitlines():
         label, _, body = line.partition(" ")
@@ -221,7 +236,7 @@ def block_beverloo(name: str, unit: str, up_to: float | None = None) -> str:
     """The flow rates, discflow's fits, and each width against the law that
     fits: the free-β fit, or with `up_to` the β = 3/2 law refitted to the
     widths up to it (and β free on them, for comparison)."""
-    if rows_of(name) is None or not (folder(name) / "fits.txt").is_file():
+    if rows_of(name) is None or not ((folder(name) / "fits.txt").is_file() or study(name) is not None):
         return missing(name, "summary.csv, fits.txt")
     w, j, se = beverloo_curve(name)
     width = "| w/d | " + " | ".join(f"{x:g}" for x in w) + " |\n|---|" + "---|" * len(w)
@@ -239,7 +254,7 @@ def block_beverloo(name: str, unit: str, up_to: float | None = None) -> str:
         which = f"the β = 3/2 law fitted to w ≤ {up_to:g}"
     return "\n\n".join(
         [
-            source(name, "summary.csv", "fits.txt"),
+            source(name, "summary.csv", "summary.json" if study(name) is not None else "fits.txt"),
             width + "\n" + flows,
             "\n".join(table),
             f"Each width against {which} (measured / law − 1, and in standard errors):\n\n{width}\n| J | {residuals(w, j, se, law)} |",
@@ -257,4 +272,6 @@ BLOCKS = {
     "avalanches-md": lambda: block_avalanches(AVALANCHES[1]),
     "beverloo-tetris": lambda: block_beverloo(BEVERLOO[0], "per cycle"),
     "beverloo-md": lambda: block_beverloo(BEVERLOO[1], "per time unit", up_to=10.0),
+    "beverloo-lattice-tetris": lambda: block_beverloo(BEVERLOO_LATTICE[0], "per cycle"),
+    "beverloo-void": lambda: block_beverloo(BEVERLOO_LATTICE[1], "per step"),
 }

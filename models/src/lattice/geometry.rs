@@ -223,6 +223,21 @@ impl RasterLattice {
         }
     }
 
+    /// Whether a hop from `from` to `to` crosses no boundary: the sites at
+    /// both ends overlap none, but a hop past a corner can pass through a
+    /// wall (a flat floor's outer corner on the square lattice: the site
+    /// below and outside it only touches the floor and the side wall).
+    /// Points every `a/64` along the hop must keep `a/50` from every
+    /// boundary, so that any crossing is seen (the sample nearest to it
+    /// lies within `a/90`).
+    fn clear_hop(scene: &Scene, from: DVec2, to: DVec2, a: f64) -> bool {
+        const SAMPLES: usize = 64;
+        (1..SAMPLES).all(|k| {
+            let p = from.lerp(to, k as f64 / SAMPLES as f64);
+            !scene.pieces_overlap(scene.pieces_near(p), p, a / 50.0)
+        })
+    }
+
     fn check_size(rows: u64, cols: u64, a: f64) -> Result<(), FieldError> {
         let sites = rows.saturating_mul(cols);
         if sites > MAX_SITES {
@@ -301,7 +316,15 @@ impl RasterLattice {
                             (row as i64 + dr as i64) as usize,
                             (col as i64 + dc as i64) as usize,
                         );
-                        if is(r2, c2, EXIT) {
+                        if is(r2, c2, EXIT)
+                            && !reached[r2 * nc + c2]
+                            && Self::clear_hop(
+                                scene,
+                                Self::centre(kind, a, h, j_lo + row as i64, k_lo + col as i64),
+                                Self::centre(kind, a, h, j_lo + r2 as i64, k_lo + c2 as i64),
+                                a,
+                            )
+                        {
                             reached[r2 * nc + c2] = true;
                         }
                     }

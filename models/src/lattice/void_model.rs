@@ -159,6 +159,9 @@ impl Model for VoidModel {
             recycler,
             release: self.release,
             voids: Vec::new(),
+            kept: Vec::new(),
+            returned: Vec::new(),
+            followed: Vec::new(),
             orifice: Vec::new(),
             occupant: Vec::new(),
         }))
@@ -172,6 +175,15 @@ struct VoidDynamics {
     release: f64,
     /// The voids being followed, in the order they came.
     voids: Vec<Site>,
+    /// The voids after this step's climbs (kept between steps for its
+    /// allocation).
+    kept: Vec<Site>,
+    /// The particles that came back at this step's start.
+    returned: Vec<u32>,
+    /// One bit a slot: a void already in `kept`. A stale entry (a void
+    /// filled by a particle coming back, then emptied by a climb into it)
+    /// would otherwise be followed twice. All clear between steps.
+    followed: Vec<u64>,
     /// The open sites right above an exit.
     orifice: Vec<Site>,
     /// Which particle is on each slot (`u32::MAX`: none), for swaps.
@@ -187,7 +199,10 @@ impl VoidDynamics {
 
     /// Each slot's particle, from the world.
     fn index(&mut self, world: &World) {
-        self.occupant = vec![u32::MAX; self.lattice.slots()];
+        self.occupant.clear();
+        self.occupant.resize(self.lattice.slots(), u32::MAX);
+        self.followed.clear();
+        self.followed.resize(self.lattice.slots().div_ceil(64), 0);
         if let Some(sites) = world.sites() {
             for (i, &s) in sites.site.iter().enumerate() {
                 if s != Site::NONE {
@@ -210,6 +225,16 @@ impl VoidDynamics {
         particles.position[i] = l.centre_of(to);
         self.occupant[l.slot_of(from)] = u32::MAX;
         self.occupant[l.slot_of(to)] = i as u32;
+    }
+
+    fn is_followed(&self, site: Site) -> bool {
+        let slot = self.lattice.slot_of(site);
+        self.followed[slot / 64] >> (slot % 64) & 1 != 0
+    }
+
+    fn follow(&mut self, site: Site) {
+        let slot = self.lattice.slot_of(site);
+        self.followed[slot / 64] |= 1 << (slot % 64);
     }
 
     /// Whether `site` is open (a particle may be there).
@@ -312,7 +337,9 @@ impl Dynamics for VoidDynamics {
     }
 
     fn heap_bytes(&self) -> usize {
-        self.occupant.capacity() * 4 + self.voids.capacity() * 8 + self.recycler.heap_bytes()
+        self.occupant.capacity() * 4
+            + (self.voids.capacity() + self.kept.capacity() + self.followed.capacity()) * 8
+            + self.recycler.heap_bytes()
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
@@ -342,23 +369,40 @@ impl Dynamics for VoidDynamics {
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<f64> {
         // particles waiting outside come back first
         if self.recycler.has_waiting() {
-            self.recycler.retry_waiting(world, rng, events, |_| {});
-            self.index(world);
+            let mut back = std::mem::take(&mut self.returned);
+            back.clear();
+            self.recycler
+                .retry_waiting(world, rng, events, |i| back.push(i as u32));
+            if let Some(sites) = world.sites() {
+                for &i in &back {
+                    let s = sites.site[i as usize];
+                    if s != Site::NONE {
+                        self.occupant[self.lattice.slot_of(s)] = i;
+                    }
+                }
+            }
+            self.returned = back;
         }
         rng::shuffle_fast(rng, &mut self.voids);
-        let mut kept = Vec::with_capacity(self.voids.len());
+        let mut kept = std::mem::take(&mut self.kept);
+        kept.clear();
         for k in 0..self.voids.len() {
             let v = self.voids[k];
             // a void filled since (a particle came back onto it) is gone,
             // and two that met are one
-            if self.on(v).is_some() || kept.contains(&v) {
+            if self.on(v).is_some() || self.is_followed(v) {
                 continue;
             }
             if let Some(up) = self.climb(v, world, rng) {
+                self.follow(up);
                 kept.push(up);
             }
         }
-        self.voids = kept;
+        for &v in &kept {
+            let slot = self.lattice.slot_of(v);
+            self.followed[slot / 64] = 0;
+        }
+        self.kept = std::mem::replace(&mut self.voids, kept);
         for k in 0..self.orifice.len() {
             let site = self.orifice[k];
             if self.on(site).is_some() && (self.release >= 1.0 || rng::uniform(rng) < self.release)
