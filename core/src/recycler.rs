@@ -127,8 +127,12 @@ impl Recycler {
             let Some(i) = self.waiting.pop_front() else {
                 break;
             };
-            let spot = self.spot(i as usize, world, rng);
-            match spot {
+            let Some(reinjection) = self.reinjection.as_mut() else {
+                self.waiting.push_back(i);
+                continue;
+            };
+            let drawn = reinjection.reinject(i as usize, world, rng);
+            match drawn.filter(|&p| world.admits(i as usize, p)) {
                 Some(pos) => {
                     world.activate(i as usize, pos);
                     events.push(Event::Reentry {
@@ -136,6 +140,12 @@ impl Recycler {
                         position: pos,
                     });
                     returned(i as usize);
+                }
+                // the rest would be refused too: they keep their order,
+                // as after a round of refusals
+                None if drawn.is_none() && reinjection.refusal_is_for_all() => {
+                    self.waiting.push_front(i);
+                    break;
                 }
                 None => self.waiting.push_back(i),
             }

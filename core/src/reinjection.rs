@@ -56,6 +56,16 @@ pub trait Reinjection: Debug + Send + Sync + dyn_clone::DynClone {
     /// Where particle `i` re-enters, or `None` if it has to wait.
     fn reinject(&mut self, i: usize, world: &World, rng: &mut SimRng) -> Option<DVec2>;
 
+    /// Whether the last `None` of [`Reinjection::reinject`] means that no
+    /// particle can come back until the world changes (the room it draws
+    /// from is full), rather than that this particle's draws failed. The
+    /// waiting particles are then not tried again in the same round: they
+    /// would all be refused. Only a rule whose refusal depends neither on
+    /// the particle nor on random draws may say so. Default: `false`.
+    fn refusal_is_for_all(&self) -> bool {
+        false
+    }
+
     /// Checks the fields; the error names the field.
     fn validate(&self) -> Result<(), FieldError> {
         Ok(())

@@ -602,3 +602,48 @@ def test_a_claim_of_the_paper_gets_one_of_three_verdicts():
     assert v("(external check) the pressure", "differs by +0.1%") == "differs by +0.1%"
     assert v("(hypothesis) H to the edge", "rejected") == "rejected"
     assert v("the MD curve", "—") == "—"
+
+
+def lattice_point(side, height, ratio, se, reference):
+    p = point(0.0, height, ratio, se)
+    p["params"] = {"boundaries.1.height": height, "model.side": side}
+    p["reference"] = reference
+    return p
+
+
+def test_the_lattice_tetris_peak_needs_a_fall_beyond_the_many_comparison_threshold(tmp_path, validation_at):
+    from reporting import lattice
+
+    heights = [9.0, 11.0, 13.0, 15.0, 17.0, 20.0, 23.0]
+    # side 0.5: up to 1.04 at 13, then down to 1.00 (20 SE); side 2: a wobble
+    # of 2 SE only, below the threshold
+    peaked = [0.9, 1.0, 1.04, 1.02, 1.0, 1.0, 1.0]
+    wobbly = [0.9, 0.95, 0.97, 0.966, 0.97, 0.98, 0.99]
+    points = [lattice_point(0.5, h, r, 0.002, 0) for h, r in zip(heights, peaked)]
+    points += [lattice_point(2.0, h, r, 0.002, 1) for h, r in zip(heights, wobbly)]
+    write_study(tmp_path / lattice.OBSTACLE, points)
+    validation_at(tmp_path)
+    claim, number, verdict = lattice.obstacle_claim(folders.study(lattice.OBSTACLE))
+    assert verdict == "holds at side = 0.5", (number, verdict)
+    assert number.startswith("side = 0.5: H/d = 13, J_a/J_o = 1.040 ± 0.002"), number
+    table = lattice.obstacle_table(folders.study(lattice.OBSTACLE))
+    assert "| 2 | none | — | — | — | 0/56 |" in table, table
+
+
+def test_the_void_model_verdict_follows_b_against_its_error(tmp_path, validation_at):
+    from reporting import lattice
+
+    def study_with(b, se):
+        where = tmp_path / f"b{b}"
+        p = {"params": {"model.release": 0.05}, "runs": 8, "clogged": 0, "flow_rate": {"mean": 0.1, "stderr": 0.001}, "replicas": []}
+        fit = {"point": 0, "b": b, "b_stderr": se, "sigma2_0": 0.5, "sigma2_0_stderr": 0.1, "chi2": 40.0, "dof": 40, "rows_chi2": 3000.0, "rows_dof": 2900}
+        write_study(where / lattice.VOID, [p])
+        s = json.loads((where / lattice.VOID / "summary.json").read_text())
+        s["analyses"] = {"KinematicFit": {"fits": [fit]}}
+        (where / lattice.VOID / "summary.json").write_text(json.dumps(s))
+        validation_at(where)
+        return lattice.void_claim(folders.study(lattice.VOID))
+
+    assert study_with(lattice.B_VOID + 0.002, 0.002)[2] == "holds"
+    # 2.5 standard errors off
+    assert study_with(lattice.B_VOID + 0.005, 0.002)[2] == "does not hold"

@@ -9,7 +9,7 @@ import csv
 import math
 import re
 
-from .folders import folder, study
+from .folders import folder, pending, study
 from .stats import fmt, line as fit_line
 
 FIELDS = "fields-tetris"
@@ -236,6 +236,8 @@ def block_beverloo(name: str, unit: str, up_to: float | None = None) -> str:
     """The flow rates, discflow's fits, and each width against the law that
     fits: the free-β fit, or with `up_to` the β = 3/2 law refitted to the
     widths up to it (and β free on them, for comparison)."""
+    if (folder(name) / "args").is_file() and study(name) is None:
+        return pending(name)
     if rows_of(name) is None or not ((folder(name) / "fits.txt").is_file() or study(name) is not None):
         return missing(name, "summary.csv, fits.txt")
     w, j, se = beverloo_curve(name)

@@ -19,8 +19,8 @@ use super::{Exclusion, LatticeKind, LatticeMonteCarlo, RasterLattice, TetrisHops
 /// over the moves the lattice has; the hop happens if the target site is
 /// open and empty, or an exit (egress). The counters `n_hit`, `n_no_hit`
 /// follow the disc model's rule; a particle that leaves comes back by the
-/// scenario's reinjection (by default a site drawn uniformly among the open
-/// sites of the highest row within `|x| <= L/4`, up to 100 draws, else it
+/// scenario's reinjection (by default a site drawn uniformly among the free
+/// sites of the highest row within `|x| <= L/4`; when all are taken it
 /// waits, first come first served) and does not move again in that cycle.
 /// It is `LatticeMonteCarlo` with `TetrisHops` and `Exclusion`; `time =
 /// "continuous"` gives the same hops at rate 1.

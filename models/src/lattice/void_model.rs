@@ -212,13 +212,12 @@ impl VoidDynamics {
         }
     }
 
-    /// Particle `i` moves from its site down into the void `to`.
-    fn drop_into(&mut self, i: usize, to: Site, world: &mut World) {
+    /// Particle `i` moves from its site `from` down into the void `to`.
+    fn drop_into(&mut self, i: usize, from: Site, to: Site, world: &mut World) {
         let l = &self.lattice;
         let Some((particles, sites)) = world.lattice_mut() else {
             return;
         };
-        let from = sites.site[i];
         sites.state[l.slot_of(from)] &= !OCCUPIED;
         sites.state[l.slot_of(to)] |= OCCUPIED;
         sites.site[i] = to;
@@ -255,13 +254,8 @@ impl VoidDynamics {
             .step(void, Direction::UpRight)
             .filter(|&s| self.open(s));
         let up = match (left, right) {
-            (Some(l), Some(r)) => {
-                if rng::bits(rng) >> 63 == 0 {
-                    l
-                } else {
-                    r
-                }
-            }
+            // one random bit picks the side, without a branch to mispredict
+            (Some(l), Some(r)) => [l, r][(rng::bits(rng) >> 63) as usize],
             (Some(s), None) | (None, Some(s)) => s,
             (None, None) => return None,
         };
@@ -269,7 +263,7 @@ impl VoidDynamics {
             // another void, or the free surface: wait
             return Some(void);
         };
-        self.drop_into(i, void, world);
+        self.drop_into(i, up, void, world);
         Some(up)
     }
 
