@@ -47,6 +47,27 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     out
 }
 
+/// Runs shard `i` of `n` of `scenario` on one thread into `s{i}`, its name.
+fn shard(dir: &Path, scenario: &str, i: usize, n: usize) -> String {
+    let (which, out) = (format!("{i}/{n}"), format!("s{i}"));
+    let o = discflow(
+        dir,
+        &[
+            "run",
+            scenario,
+            "--shard",
+            &which,
+            "--out",
+            &out,
+            "--quiet",
+            "--threads",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    out
+}
+
 #[test]
 fn shards_merged_are_byte_identical_to_one_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -55,23 +76,7 @@ fn shards_merged_are_byte_identical_to_one_run() {
     let whole = discflow(d, &["run", &sweep, "--out", "whole", "--quiet"]);
     assert!(whole.status.success(), "{}", stderr(&whole));
     for i in 0..3 {
-        let shard = format!("{i}/3");
-        let out = format!("s{i}");
-        let o = discflow(
-            d,
-            &[
-                "run",
-                &sweep,
-                "--shard",
-                &shard,
-                "--out",
-                &out,
-                "--quiet",
-                "--threads",
-                "1",
-            ],
-        );
-        assert!(o.status.success(), "{}", stderr(&o));
+        let out = shard(d, &sweep, i, 3);
         assert!(
             !d.join(&out).join("summary.json").exists(),
             "a shard wrote a summary"
@@ -252,5 +257,49 @@ fn a_sweep_set_on_the_command_line_is_not_a_parameter_of_its_points() {
             set.stem
         );
         assert_eq!(set.loaded.params["run.measure"], 2000);
+    }
+}
+
+/// A lattice model's sweep, normalised by its obstacle-free reference, in
+/// shards merged: the bytes of one run.
+#[test]
+fn a_lattice_sweep_in_shards_merges_to_the_bytes_of_one_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/snapshot/small-lattice-tetris.toml"),
+    )
+    .unwrap();
+    let text = format!(
+        "{base}\n[sweep]\n\"boundaries.1.height\" = [5.0, 8.0]\n\"model.side\" = [0.5, 2.0]\n\n[normalize]\nremove = [\"boundaries.1\"]\n"
+    );
+    std::fs::write(d.join("lattice-sweep.toml"), text).unwrap();
+    let whole = discflow(
+        d,
+        &["run", "lattice-sweep.toml", "--out", "whole", "--quiet"],
+    );
+    assert!(whole.status.success(), "{}", stderr(&whole));
+    for i in 0..2 {
+        shard(d, "lattice-sweep.toml", i, 2);
+    }
+    let m = discflow(d, &["merge", "s0", "s1", "--out", "merged"]);
+    assert!(m.status.success(), "{}", stderr(&m));
+    for f in ["summary.json", "summary.csv"] {
+        let a = std::fs::read(d.join("whole").join(f)).unwrap();
+        let b = std::fs::read(d.join("merged").join(f)).unwrap();
+        assert!(
+            a == b,
+            "{f} differs between the single run and the merged shards"
+        );
+    }
+    // four points, each normalised by its side's reference
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("whole/summary.json")).unwrap()).unwrap();
+    let points = s["points"].as_array().unwrap();
+    assert_eq!(points.len(), 4);
+    assert_eq!(s["references"].as_array().unwrap().len(), 2);
+    for p in points {
+        let ratio = p["normalized"]["mean"].as_f64().unwrap();
+        assert!(ratio > 0.0 && ratio.is_finite(), "{p}");
     }
 }

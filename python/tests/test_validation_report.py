@@ -623,9 +623,12 @@ def test_the_lattice_tetris_peak_needs_a_fall_beyond_the_many_comparison_thresho
     points += [lattice_point(2.0, h, r, 0.002, 1) for h, r in zip(heights, wobbly)]
     write_study(tmp_path / lattice.OBSTACLE, points)
     validation_at(tmp_path)
-    claim, number, verdict = lattice.obstacle_claim(folders.study(lattice.OBSTACLE))
+    (_, number, verdict), (_, over_number, over) = lattice.obstacle_claims(folders.study(lattice.OBSTACLE))
     assert verdict == "holds at side = 0.5", (number, verdict)
-    assert number.startswith("side = 0.5: H/d = 13, J_a/J_o = 1.040 ± 0.002"), number
+    assert number.startswith("side = 0.5: H/d = 13, J_a/J_o = 1.0400 ± 0.0020 (above 1)"), number
+    # the paper's peak, above J_o: side 0.5 only (side 2 never reaches 1)
+    assert over == "holds at side = 0.5", over_number
+    assert "side = 2: 0.9900 ± 0.0020 at H/d = 23" in over_number, over_number
     table = lattice.obstacle_table(folders.study(lattice.OBSTACLE))
     assert "| 2 | none | — | — | — | 0/56 |" in table, table
 

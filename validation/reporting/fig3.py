@@ -14,17 +14,25 @@ FIG3 = "fig3-driving-strength"
 FIG3_WEAK = "fig3-weak-driving"
 
 
-def fig3_curves(s: Study) -> list[Curve]:
+def curves_by(s: Study, key: str) -> list[Curve]:
+    """The study's points as one curve per value of the swept `key`, each
+    with its reference."""
     refs = s.summary["references"]
-    by_alpha: dict[float, list[dict]] = {}
+    by: dict[float, list[dict]] = {}
     for p in s.summary["points"]:
-        by_alpha.setdefault(p["params"][ALPHA], []).append(p)
-    return [Curve(a, pts, refs[pts[0]["reference"]]) for a, pts in sorted(by_alpha.items())]
+        by.setdefault(p["params"][key], []).append(p)
+    return [Curve(a, pts, refs[pts[0]["reference"]]) for a, pts in sorted(by.items())]
 
 
-def fig3_table(curves: list[Curve]) -> str:
+def fig3_curves(s: Study) -> list[Curve]:
+    return curves_by(s, ALPHA)
+
+
+def ratio_table(curves: list[Curve], label=lambda c: f"α = {c.alpha}", jo: str = "`J_o`", digits: int = 3) -> str:
+    """`J_a/J_o` by height, a column a curve (clogged and unusable points
+    marked), and each curve's `J_o` in the last row."""
     heights = [p["params"][HEIGHT] for p in curves[0].points]
-    head = "| H/d | " + " | ".join(f"α = {c.alpha}" for c in curves) + " |"
+    head = "| H/d | " + " | ".join(label(c) for c in curves) + " |"
     rows = [head, "|---|" + "---|" * len(curves)]
     for i, h in enumerate(heights):
         cells = []
@@ -34,11 +42,14 @@ def fig3_table(curves: list[Curve]) -> str:
             if p not in c.usable():
                 cells.append(f"—{clog}")
             else:
-                cells.append(fmt(*mean_se(p, "normalized")) + mark(p) + clog)
+                cells.append(fmt(*mean_se(p, "normalized"), digits=digits) + mark(p) + clog)
         rows.append(f"| {h:g} | " + " | ".join(cells) + " |")
-    jo = [fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves]
-    rows.append("| `J_o` | " + " | ".join(jo) + " |")
+    rows.append(f"| {jo} | " + " | ".join(fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves) + " |")
     return "\n".join(rows)
+
+
+def fig3_table(curves: list[Curve]) -> str:
+    return ratio_table(curves)
 
 
 def fig3_peaks(curves: list[Curve]) -> str:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 from .curve import HEIGHT, Curve, local_peak
+from .fig3 import curves_by, ratio_table
 from .folders import Study, block_of, claim_rows
 from .stats import Z_MANY, Z_ONE, clogged_line, clogged_list, fmt, mean_se, z_diff
 
@@ -25,11 +26,7 @@ PEAK_WINDOW = (9.0, 23.0)
 
 
 def obstacle_curves(s: Study) -> list[Curve]:
-    refs = s.summary["references"]
-    by_side: dict[float, list[dict]] = {}
-    for p in s.summary["points"]:
-        by_side.setdefault(p["params"][SIDE], []).append(p)
-    return [Curve(side, pts, refs[pts[0]["reference"]]) for side, pts in sorted(by_side.items())]
+    return curves_by(s, SIDE)
 
 
 def peak_of(c: Curve) -> tuple[dict, float, dict] | None:
@@ -47,17 +44,7 @@ def peak_of(c: Curve) -> tuple[dict, float, dict] | None:
 
 def obstacle_table(s: Study) -> str:
     curves = obstacle_curves(s)
-    heights = [p["params"][HEIGHT] for p in curves[0].points]
-    head = "| H/d | " + " | ".join(f"side = {c.alpha:g}" for c in curves) + " |"
-    rows = [head, "|---|" + "---|" * len(curves)]
-    for i, h in enumerate(heights):
-        cells = []
-        for c in curves:
-            p = c.points[i]
-            clog = f" ({p['clogged']}/{p['runs']} clogged)" if p["clogged"] else ""
-            cells.append((fmt(*mean_se(p, "normalized")) if p in c.usable() else "—") + clog)
-        rows.append(f"| {h:g} | " + " | ".join(cells) + " |")
-    rows.append("| `J_o` (per cycle) | " + " | ".join(fmt(*mean_se(c.reference, "flow_rate"), digits=5) for c in curves) + " |")
+    table = ratio_table(curves, label=lambda c: f"side = {c.alpha:g}", jo="`J_o` (per cycle)", digits=4)
     peaks = [
         f"| side | local peak H/d ({PEAK_WINDOW[0]:g}–{PEAK_WINDOW[1]:g}) | `J_a/J_o` there | peak − 1 (SE) | largest later fall of `J_a` (SE) | clogged replicas |",
         "|---|---|---|---|---|---|",
@@ -71,25 +58,51 @@ def obstacle_table(s: Study) -> str:
         pk, fall, to = found
         r = mean_se(pk, "normalized")
         peaks.append(
-            f"| {c.alpha:g} | {pk['params'][HEIGHT]:g} | {fmt(*r)} | {(r[0] - 1) / r[1]:+.1f} | "
+            f"| {c.alpha:g} | {pk['params'][HEIGHT]:g} | {fmt(*r, digits=4)} | {(r[0] - 1) / r[1]:+.1f} | "
             f"{fall:.1f} ({pk['params'][HEIGHT]:g} → {to['params'][HEIGHT]:g}) | {clogged}/{runs} |"
         )
     clogs = clogged_list(
         [clogged_line(f"side = {c.alpha:g}, H/d = {p['params'][HEIGHT]:g}", p, mean_se(c.reference, "flow_rate")[0]) for c in curves for p in c.points],
         "J_a/J_o",
     )
-    return "\n\n".join(["\n".join(rows), "\n".join(peaks), clogs])
+    return "\n\n".join([table, "\n".join(peaks), clogs])
 
 
-def obstacle_claim(s: Study) -> tuple[str, str, str]:
-    found = [(c.alpha, peak_of(c)) for c in obstacle_curves(s)]
+def above_one(p: dict) -> str:
+    """Where a point's `J_a/J_o` lies against 1: above, below, or not
+    told apart (at Z_ONE standard errors)."""
+    r, se = mean_se(p, "normalized")
+    z = (r - 1) / se if se > 0 else math.copysign(math.inf, r - 1)
+    return "above 1" if z > Z_ONE else "below 1" if z < -Z_ONE else "not told apart from 1"
+
+
+def obstacle_claims(s: Study) -> list[tuple[str, str, str]]:
+    """Two claims: a local peak in the height (the rule of `local_peak`),
+    and the paper's peak, `J_a` above `J_o` at some height."""
+    curves = obstacle_curves(s)
+    found = [(c.alpha, peak_of(c)) for c in curves]
     with_peak = [(side, f) for side, f in found if f is not None]
     number = "; ".join(
-        f"side = {side:g}: H/d = {f[0]['params'][HEIGHT]:g}, J_a/J_o = {fmt(*mean_se(f[0], 'normalized'))}, then falls {f[1]:.1f} SE"
+        f"side = {side:g}: H/d = {f[0]['params'][HEIGHT]:g}, J_a/J_o = {fmt(*mean_se(f[0], 'normalized'), digits=4)} ({above_one(f[0])}), then falls {f[1]:.1f} SE"
         for side, f in with_peak
     ) or f"no curve falls by {Z_MANY:g} SE after any height"
     verdict = f"holds at side = {', '.join(f'{side:g}' for side, _ in with_peak)}" if with_peak else "does not hold at any of the five drivings"
-    return ("(our check) the lattice Tetris model has a local peak of `J_a/J_o` in the obstacle's height", number, verdict)
+    highest = []
+    for c in curves:
+        top = max(c.usable(), key=lambda p: mean_se(p, "normalized")[0])
+        r, se = mean_se(top, "normalized")
+        highest.append((c.alpha, top, (r - 1) / se if se > 0 else math.inf))
+    over = [(side, p) for side, p, z in highest if z > Z_MANY]
+    numbers = "; ".join(f"side = {side:g}: {fmt(*mean_se(p, 'normalized'), digits=4)} at H/d = {p['params'][HEIGHT]:g}" for side, p, _ in highest)
+    over_verdict = f"holds at side = {', '.join(f'{side:g}' for side, _ in over)}" if over else "does not hold at any of the five drivings"
+    return [
+        ("(our check) the lattice Tetris model has a local peak of `J_a/J_o` in the obstacle's height", number, verdict),
+        (
+            f"(our check) the lattice Tetris model's `J_a/J_o` exceeds 1 at some height (the highest point, by more than {Z_MANY:g} SE)",
+            "highest: " + numbers,
+            over_verdict,
+        ),
+    ]
 
 
 # ---------------------------------------------------------------- void model
@@ -132,7 +145,7 @@ def void_claim(s: Study) -> tuple[str, str, str]:
 
 
 def claims() -> list[str]:
-    return claim_rows(OBSTACLE, "(our check) lattice Tetris: local peak with the obstacle", lambda s: [obstacle_claim(s)]) + claim_rows(
+    return claim_rows(OBSTACLE, "(our check) lattice Tetris: local peak with the obstacle", obstacle_claims) + claim_rows(
         VOID, "(our check) void model: b = a/(4√3)", lambda s: [void_claim(s)]
     )
 
