@@ -664,3 +664,42 @@ fn tapping_compacts_the_tetris_model_as_an_inverse_logarithm() {
     assert!(exp.chi2 > 3.0 * fit.chi2, "and an exponential does not");
     assert!(p[0] > last && p[2] > 0.0, "it still creeps up at the end");
 }
+
+#[test]
+fn a_hop_from_outside_the_model_carries_the_sites_model_bits() {
+    // the compaction model keeps each particle's orientation in its site's
+    // model bits; Sites::hop (what a perturbation uses) moves them with the
+    // particle and leaves the old site clear
+    use discflow::core::sites::MODEL_BITS;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/snapshot/small-compaction.toml"
+    ))
+    .unwrap();
+    let loaded = load(&text, &[]);
+    let mut e = replica::engine(&loaded, 9).unwrap();
+    e.advance(20).unwrap();
+    let (particles, sites) = e.world.lattice_mut().unwrap();
+    let set = sites.set().clone();
+    let bits_of =
+        |sites: &discflow::core::sites::Sites, s: Site| sites.state[set.slot(s)] & MODEL_BITS;
+    // a particle lying along the marked diagonal, with a free neighbour
+    let (i, to) = (0..particles.len())
+        .filter(|&i| sites.site[i] != Site::NONE && bits_of(sites, sites.site[i]) != 0)
+        .find_map(|i| {
+            set.directions()
+                .iter()
+                .filter_map(|&d| set.neighbour(sites.site[i], d))
+                .find(|&n| sites.is_free(n))
+                .map(|n| (i, n))
+        })
+        .expect("a marked particle with a free neighbour");
+    let (from, bits) = (sites.site[i], bits_of(sites, sites.site[i]));
+    sites.hop(i, to);
+    particles.position[i] = set.position(to);
+    assert_eq!(sites.site[i], to);
+    assert_eq!(bits_of(sites, to), bits);
+    assert_eq!(sites.state[set.slot(from)] & (OCCUPIED | MODEL_BITS), 0);
+    assert_ne!(sites.state[set.slot(to)] & OCCUPIED, 0);
+    invariants::check(&e.world, expect(&e.world)).unwrap();
+}

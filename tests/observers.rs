@@ -363,6 +363,64 @@ fn a_kick_breaks_md_clogs() {
     );
 }
 
+/// The number of particles that left in a replica file.
+fn egress(v: &serde_json::Value) -> u64 {
+    v["observers"]["Clogging"]["egress"].as_u64().unwrap()
+}
+
+#[test]
+fn a_lattice_shake_breaks_kob_andersen_clogs() {
+    // the Kob-Andersen gas through an orifice of 5 sites jams for good: with
+    // the shaking put off past the window, every replica clogs and no clog
+    // ends in 2000 time units
+    let file = "lattice/kob-andersen-hopper.toml";
+    let held = run_checked(file, &["unclog.after=1e9"], 100);
+    assert_eq!(held.len(), 2);
+    for v in &held {
+        let c = &v["observers"]["Clogging"];
+        assert!(c["clogs"].as_u64().unwrap() >= 1, "{c}");
+        assert!(
+            c["clog_durations"].as_array().unwrap().is_empty(),
+            "a clog ended by itself: {c}"
+        );
+        assert_eq!(v["unclogs"].as_u64().unwrap_or(0), 0, "{v}");
+    }
+    // shaken after 30 quiet time units, with the invariants checked every
+    // 100: clogs end, and more particles leave in each replica than in the
+    // same replica unshaken (the same seeds)
+    let shaken = run_checked(file, &[], 100);
+    for (h, s) in held.iter().zip(&shaken) {
+        let c = &s["observers"]["Clogging"];
+        let unclogs = s["unclogs"].as_u64().unwrap();
+        assert!(unclogs > 0 && unclogs <= 2000 / 30, "{unclogs}");
+        assert!(!c["clog_durations"].as_array().unwrap().is_empty(), "{c}");
+        assert!(egress(s) > 2 * egress(h), "{} vs {}", egress(s), egress(h));
+    }
+}
+
+#[test]
+fn a_lattice_shake_on_the_void_model_keeps_its_invariants() {
+    // the void model releasing rarely: its flow pauses and the shaking
+    // moves particles under it (the model re-reads which particle is on
+    // which site, Dynamics::world_changed); the invariants are checked at
+    // every step
+    let shaken = run_checked(
+        "snapshot/small-void.toml",
+        &[
+            "model.release=0.02",
+            "run.measure=600",
+            "run.clog_time=inf",
+            "unclog={after=10.0, perturbation={type=\"LatticeShake\", radius=5.0, cycles=5}}",
+            "observers=[{type=\"FlowRate\"}, {type=\"Clogging\", clog_time=5.0}]",
+        ],
+        1,
+    );
+    for v in &shaken {
+        assert!(v["unclogs"].as_u64().unwrap() > 0, "{v}");
+        assert!(egress(v) > 0, "{v}");
+    }
+}
+
 /// A study from `text`, run into a temporary folder with its figures.
 fn run_text(text: &str, extra: &[&str]) -> (tempfile::TempDir, serde_json::Value) {
     let overrides: Vec<Override> = extra.iter().map(|s| Override::parse(s).unwrap()).collect();

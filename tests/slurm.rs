@@ -89,13 +89,65 @@ fn a_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
     }
     // job scripts run on the cluster's node: a folder it can write
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("cluster");
     let sweep = sweep();
+    same_bytes_on_slurm_and_one_machine(dir.path(), &sweep, "run.measure=2500");
+
+    // a submission SLURM rejects: its own message
     let o = discflow(&[
         "slurm",
         &sweep,
+        "--tasks",
+        "2",
+        "--partition",
+        "no-such-partition",
+        "--out",
+        &dir.path().join("rejected").display().to_string(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let msg = stderr(&o);
+    assert!(
+        msg.starts_with("error: sbatch rejected the array job: sbatch: error: "),
+        "{msg}"
+    );
+    assert!(msg.to_lowercase().contains("partition"), "{msg}");
+}
+
+/// A lattice model's sweep (the lattice Tetris model at two heights of its
+/// obstacle and two sideways weights, normalised by the obstacle-free
+/// reference) through SLURM: the bytes of one machine.
+#[test]
+fn a_lattice_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
+    if !cluster_or_skip("a_lattice_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(root().join("scenarios/snapshot/small-lattice-tetris.toml"))
+        .unwrap();
+    let sweep = dir.path().join("lattice-sweep.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "{base}\n[sweep]\n\"boundaries.1.height\" = [5.0, 8.0]\n\"model.side\" = [0.5, 2.0]\n\n[normalize]\nremove = [\"boundaries.1\"]\n"
+        ),
+    )
+    .unwrap();
+    same_bytes_on_slurm_and_one_machine(
+        dir.path(),
+        &sweep.display().to_string(),
+        "run.measure=1500",
+    );
+}
+
+/// Submits `sweep` (with `--set set`) as a 4-task array and its merge, waits
+/// for the merge, runs the same study on this machine without shards, and
+/// compares every file of the two folders.
+fn same_bytes_on_slurm_and_one_machine(dir: &Path, sweep: &str, set: &str) {
+    let out = dir.join("cluster");
+    let o = discflow(&[
+        "slurm",
+        sweep,
         "--set",
-        "run.measure=2500",
+        set,
         "--tasks",
         "4",
         "--out",
@@ -151,12 +203,12 @@ fn a_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
     }
 
     // the same study on one machine, no shards
-    let single = dir.path().join("single");
+    let single = dir.join("single");
     let o = discflow(&[
         "run",
-        &sweep,
+        sweep,
         "--set",
-        "run.measure=2500",
+        set,
         "--out",
         &single.display().to_string(),
         "--quiet",
@@ -198,25 +250,6 @@ fn a_sweep_submitted_to_slurm_merges_to_the_bytes_of_one_machine() {
             p.display()
         );
     }
-
-    // a submission SLURM rejects: its own message
-    let o = discflow(&[
-        "slurm",
-        &sweep,
-        "--tasks",
-        "2",
-        "--partition",
-        "no-such-partition",
-        "--out",
-        &dir.path().join("rejected").display().to_string(),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let msg = stderr(&o);
-    assert!(
-        msg.starts_with("error: sbatch rejected the array job: sbatch: error: "),
-        "{msg}"
-    );
-    assert!(msg.to_lowercase().contains("partition"), "{msg}");
 }
 
 #[test]

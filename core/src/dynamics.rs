@@ -25,6 +25,12 @@ pub struct ModelInfo {
     /// Whether particles sit on the sites of a lattice ([`Model::sites`]),
     /// one at most on each, rather than anywhere as discs.
     pub on_sites: bool,
+    /// On sites: whether particles hopped by something other than the
+    /// model (a perturbation) to any open, empty site leave a state the
+    /// model allows — true where exclusion is its only constraint on a
+    /// state, false where its excluded volume depends on more (the
+    /// compaction model's orientations).
+    pub free_hops: bool,
     /// The field of the model table that holds its time step (`"dt"`), for
     /// tools that warm a system up with a coarser one; `None` for a fixed
     /// step such as a Monte Carlo cycle.
@@ -63,7 +69,7 @@ pub struct ModelInfo {
 /// impl Model for Frozen {
 ///     fn info(&self) -> ModelInfo {
 ///         ModelInfo {
-///             time_unit: "step", steps: "steps", work: "particle-steps", inertial: false, on_sites: false,
+///             time_unit: "step", steps: "steps", work: "particle-steps", inertial: false, on_sites: false, free_hops: false,
 ///             time_step: None, default_placement: "RandomSequential", default_reinjection: "TopWindow",
 ///         }
 ///     }
@@ -197,6 +203,16 @@ pub trait Dynamics: Send {
 
     /// Advances one step; the model time it advanced.
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<f64>;
+
+    /// Called after something other than the dynamics moved particles
+    /// between two steps (a perturbation of `[unclog]`), before the next
+    /// step: rebuild whatever the dynamics keep that is derived from the
+    /// world's positions or sites (an index of which particle is on which
+    /// site, say). The default does nothing, which is right for dynamics
+    /// that read the world afresh at every step.
+    fn world_changed(&mut self, _world: &World) -> Result<()> {
+        Ok(())
+    }
 
     /// Whether discs never overlap each other or a boundary (hard-core
     /// Monte Carlo); `discflow run --check` then scans for overlaps.

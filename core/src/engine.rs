@@ -564,7 +564,7 @@ impl Engine {
                     o.observer.observe(&self.world, &info);
                 }
             }
-            let mut stopped_early = false;
+            let (mut stopped_early, mut perturbed) = (false, false);
             for m in &mut self.monitors {
                 let verdict = m.after_step(
                     self.events.as_slice(),
@@ -573,6 +573,10 @@ impl Engine {
                     &mut self.rng,
                 )?;
                 stopped_early |= verdict == Verdict::EndWindow;
+                perturbed |= verdict == Verdict::Perturbed;
+            }
+            if perturbed && !stopped_early {
+                self.dynamics.world_changed(&self.world)?;
             }
             if stopped_early {
                 ticker.tick();

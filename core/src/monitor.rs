@@ -25,6 +25,9 @@ use crate::world::World;
 pub enum Verdict {
     /// Go on.
     Continue,
+    /// Go on: the monitor moved particles (a perturbation), so the
+    /// dynamics are told before the next step ([`crate::Dynamics::world_changed`]).
+    Perturbed,
     /// End the measurement window after this step (a clogged run that need
     /// not go on, the last perturbation allowed).
     EndWindow,

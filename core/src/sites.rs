@@ -31,7 +31,9 @@ pub const OPEN: u8 = 1;
 pub const EXIT: u8 = 2;
 /// A particle sits on the site.
 pub const OCCUPIED: u8 = 4;
-/// The bits of a site's state a model may use for itself (an orientation).
+/// The bits of a site's state a model may use for itself: what it keeps of
+/// the particle on the site (an orientation), which goes with the particle
+/// when something other than the model moves it ([`Sites::hop`]).
 pub const MODEL_BITS: u8 = !(OPEN | EXIT | OCCUPIED);
 
 /// A site: its row and column, in one word (the row in the high half).
@@ -236,6 +238,17 @@ impl Sites {
             let k = self.set.slot(site);
             self.state[k] &= !OCCUPIED;
         }
+    }
+
+    /// Moves particle `i` from its site to `to` (open and empty), its
+    /// site's [`MODEL_BITS`] with it.
+    pub fn hop(&mut self, i: usize, to: Site) {
+        let from = self.set.slot(self.site[i]);
+        let bits = self.state[from] & MODEL_BITS;
+        self.state[from] &= !(OCCUPIED | MODEL_BITS);
+        let k = self.set.slot(to);
+        self.state[k] = (self.state[k] & !MODEL_BITS) | OCCUPIED | bits;
+        self.site[i] = to;
     }
 
     /// Every site empty, every particle on none (the model's bits kept).

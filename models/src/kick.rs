@@ -41,6 +41,12 @@ impl Perturbation for Kick {
     }
 
     fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
+        if model.on_sites {
+            return Err(FieldError::new(
+                "type",
+                "expected an MD model for Kick (it adds velocities, which particles on a lattice do not have); perturb a lattice model with type = \"LatticeShake\"",
+            ));
+        }
         if !model.inertial {
             return Err(FieldError::new(
                 "type",

@@ -11,7 +11,8 @@ use serde::{Deserialize, Serialize};
 /// disc overlaps nothing and stays on this side of the exit, for the
 /// discs within `radius` of `centre` (the hopper's orifice is at the
 /// origin; default: every disc). Hard discs only: an MD scenario with a
-/// `Shake` is refused (its state is perturbed with `Kick`).
+/// `Shake` is refused (its state is perturbed with `Kick`), and so is a
+/// lattice model (shaken with `LatticeShake`).
 ///
 /// ```toml
 /// [unclog]
@@ -60,6 +61,12 @@ impl Perturbation for Shake {
     }
 
     fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
+        if model.on_sites {
+            return Err(FieldError::new(
+                "type",
+                "expected a disc model for Shake (it moves discs by continuous displacements); shake a lattice model with type = \"LatticeShake\"",
+            ));
+        }
         if model.inertial {
             return Err(FieldError::new(
                 "type",

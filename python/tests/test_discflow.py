@@ -97,7 +97,11 @@ def same_tree(a: Path, b: Path) -> None:
 def interrupted(script: str) -> tuple[str, str]:
     """Runs `script` in a Python of its own, sends it SIGINT a second after
     it prints "running", and returns what it printed after that; it must
-    exit with status 3 (its KeyboardInterrupt handler's)."""
+    exit with status 3 (its KeyboardInterrupt handler's). The child turns
+    Ctrl-C into KeyboardInterrupt itself: a Python started in the background
+    of a shell without job control inherits SIGINT ignored and would never
+    see it."""
+    script = "import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n" + script
     child = subprocess.Popen(
         [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
@@ -105,7 +109,11 @@ def interrupted(script: str) -> tuple[str, str]:
     assert child.stdout.readline().strip() == "running"
     time.sleep(1.0)
     child.send_signal(signal.SIGINT)
-    stdout, stderr = child.communicate(timeout=120)
+    try:
+        stdout, stderr = child.communicate(timeout=120)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        raise
     assert child.returncode == 3, stderr
     return stdout, stderr
 

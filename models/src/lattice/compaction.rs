@@ -143,6 +143,7 @@ impl Model for TetrisCompaction {
             work: "attempted moves",
             inertial: false,
             on_sites: true,
+            free_hops: false,
             time_step: None,
             default_placement: "Outside",
             default_reinjection: "TopWindow",

@@ -11,6 +11,8 @@
 //! - [`VoidModel`]: the void model of Mullins and of Caram & Hong;
 //! - [`KobAndersen`]: the Kob–Andersen lattice gas under a field;
 //! - [`TetrisCompaction`]: the Tetris compaction model under tapping;
+//! - [`LatticeShake`]: `[unclog]`'s perturbation for lattice models,
+//!   undriven hops near the orifice;
 //! - [`RandomSites`]: the initial state, distinct open sites drawn
 //!   uniformly; [`FillSites`]: the container filled from the bottom up.
 //!
@@ -25,6 +27,7 @@ pub mod hops;
 mod kernel;
 mod kob_andersen;
 mod placement;
+mod shake;
 mod tetris;
 mod void_model;
 
@@ -37,6 +40,7 @@ pub use hops::{Exclusion, Hops, TetrisHops, WeightTable};
 pub use kernel::LatticeKernel;
 pub use kob_andersen::{KobAndersen, KobAndersenRule};
 pub use placement::{FillSites, Outside, RandomSites};
+pub use shake::LatticeShake;
 pub use tetris::LatticeTetris;
 pub use void_model::VoidModel;
 
@@ -229,6 +233,7 @@ impl Model for LatticeMonteCarlo {
             work: "attempted hops",
             inertial: false,
             on_sites: true,
+            free_hops: true,
             time_step: None,
             default_placement: "RandomSites",
             default_reinjection: "TopWindow",

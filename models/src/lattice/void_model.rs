@@ -116,6 +116,7 @@ impl Model for VoidModel {
             work: "void moves",
             inertial: false,
             on_sites: true,
+            free_hops: true,
             time_step: None,
             default_placement: "FillSites",
             default_reinjection: "TopWindow",
@@ -322,6 +323,14 @@ impl Dynamics for VoidDynamics {
             })
             .map(|(s, _)| s)
             .collect();
+        self.index(world);
+        Ok(())
+    }
+
+    fn world_changed(&mut self, world: &World) -> Result<()> {
+        // which particle is on which slot, again; a followed void that a
+        // perturbation filled is dropped at the next step, as one filled by
+        // a particle coming back
         self.index(world);
         Ok(())
     }

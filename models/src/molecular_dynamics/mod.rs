@@ -111,6 +111,7 @@ impl Model for MolecularDynamics {
             work: "particle-steps",
             inertial: true,
             on_sites: false,
+            free_hops: false,
             time_step: Some("dt"),
             default_placement: "Lattice",
             default_reinjection: "ShiftUp",

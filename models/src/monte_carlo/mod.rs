@@ -60,6 +60,7 @@ impl Model for MonteCarlo {
             work: "trial moves",
             inertial: false,
             on_sites: false,
+            free_hops: false,
             time_step: None,
             default_placement: "RandomSequential",
             default_reinjection: "TopWindow",

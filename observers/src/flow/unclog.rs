@@ -93,7 +93,7 @@ impl Monitor for Unclog {
         Ok(if self.max.is_some_and(|m| st.unclogs >= m) {
             Verdict::EndWindow
         } else {
-            Verdict::Continue
+            Verdict::Perturbed
         })
     }
 
