@@ -361,6 +361,18 @@ fn a_kick_breaks_md_clogs() {
         !c["clog_durations"].as_array().unwrap().is_empty(),
         "a kicked clog ended: {c}"
     );
+    // avalanches and clogs tile the window that ran, not the one planned
+    let sum = |k: &str| -> f64 {
+        c[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .sum()
+    };
+    let open = c["open_time"].as_f64().or(c["open_clog"].as_f64()).unwrap();
+    let tiled = sum("times_to_clog") + sum("clog_durations") + open;
+    let time = v["time"].as_f64().unwrap();
+    assert!((tiled - time).abs() < 1e-6 * time, "{tiled} vs {time}: {c}");
 }
 
 /// The number of particles that left in a replica file.

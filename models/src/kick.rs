@@ -1,8 +1,8 @@
 //! Kicking a clogged MD system: an upward velocity near the orifice.
 
 use discflow_core::{
-    DVec2, FieldError, ModelInfo, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler,
-    Result, SimRng, World, inventory,
+    FieldError, ModelInfo, Perturbation, PluginInfo, PluginKind, Recycler, Result, SimRng, World,
+    inventory,
 };
 use serde::{Deserialize, Serialize};
 
@@ -34,10 +34,7 @@ impl Perturbation for Kick {
     fn validate(&self) -> Result<(), FieldError> {
         discflow_core::error::positive("speed", self.speed)?;
         discflow_core::error::positive("radius", self.radius)?;
-        if !self.centre.iter().all(|c| c.is_finite()) {
-            return Err(FieldError::new("centre", "expected two finite numbers"));
-        }
-        Ok(())
+        crate::region::validate(Some(self.radius), self.centre)
     }
 
     fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
@@ -62,14 +59,10 @@ impl Perturbation for Kick {
         _rng: &mut SimRng,
         _recycler: &Recycler,
     ) -> Result<()> {
-        let (centre, reach2) = (DVec2::from(self.centre), self.radius * self.radius);
+        let near = crate::region::members(world, Some(self.radius), self.centre);
         let p = world.particles_mut();
-        for i in 0..p.len() {
-            if p.state[i] == ParticleState::Active
-                && p.position[i].distance_squared(centre) <= reach2
-            {
-                p.velocity[i].y += self.speed;
-            }
+        for i in near {
+            p.velocity[i].y += self.speed;
         }
         Ok(())
     }

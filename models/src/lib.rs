@@ -28,6 +28,7 @@ pub mod molecular_dynamics;
 pub mod monte_carlo;
 pub mod neighbor_list;
 pub mod random_sequential;
+pub mod region;
 pub mod shake;
 pub mod tetris_counters;
 pub mod uniform_disc;

@@ -110,6 +110,10 @@ struct Watch {
     arches: Vec<Arch>,
     #[serde(default)]
     no_arch: u64,
+    /// The last step seen: where the window ended, when a monitor ended it
+    /// before its planned length.
+    #[serde(default)]
+    now: u64,
 }
 
 /// What [`Clogging`] measured in one replica, times in model time.
@@ -337,6 +341,7 @@ impl Observer for Clogging {
     }
 
     fn observe(&mut self, world: &World, info: &StepInfo) {
+        self.run.now = info.step;
         if self.run.after(info.step) {
             match self.arch(world) {
                 Some(a) => self.run.arches.push(a),
@@ -346,7 +351,13 @@ impl Observer for Clogging {
     }
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
-        to_json(self.run.result(plan.measure_steps()), plan)
+        // a window ended early (by `[unclog] max`) ends at the last step
+        let end = if self.run.now > 0 {
+            self.run.now
+        } else {
+            plan.measure_steps()
+        };
+        to_json(self.run.result(end), plan)
     }
 
     fn highlights(&self, world: &World) -> Vec<Highlight> {

@@ -31,8 +31,13 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
         let what = if study.is_single() {
             format!(
-                "{} discs, {} replica{} × ({} + {}) {unit}s",
+                "{} {}, {} replica{} × ({} + {}) {unit}s",
                 first.particle_count(),
+                if first.model_info().on_sites {
+                    "particles"
+                } else {
+                    "discs"
+                },
                 mine,
                 plural(mine),
                 first.scenario.run.warmup,

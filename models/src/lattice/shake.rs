@@ -1,8 +1,8 @@
 //! Shaking a clogged lattice: undriven hops near the orifice.
 
 use discflow_core::{
-    DVec2, FieldError, ModelInfo, ParticleState, Perturbation, PluginInfo, PluginKind, Recycler,
-    Result, SimRng, World, inventory, rng,
+    FieldError, ModelInfo, Perturbation, PluginInfo, PluginKind, Recycler, Result, SimRng, World,
+    inventory, rng,
 };
 use serde::{Deserialize, Serialize};
 
@@ -50,13 +50,7 @@ impl Perturbation for LatticeShake {
         if self.cycles == 0 {
             return Err(FieldError::new("cycles", "expected at least 1 pass"));
         }
-        if let Some(r) = self.radius {
-            discflow_core::error::positive("radius", r)?;
-        }
-        if !self.centre.iter().all(|c| c.is_finite()) {
-            return Err(FieldError::new("centre", "expected two finite numbers"));
-        }
-        Ok(())
+        crate::region::validate(self.radius, self.centre)
     }
 
     fn validate_for(&self, model: &ModelInfo) -> Result<(), FieldError> {
@@ -76,15 +70,7 @@ impl Perturbation for LatticeShake {
     }
 
     fn perturb(&mut self, world: &mut World, rng: &mut SimRng, _: &Recycler) -> Result<()> {
-        let centre = DVec2::from(self.centre);
-        let reach2 = self.radius.map_or(f64::INFINITY, |r| r * r);
-        let near: Vec<usize> = (0..world.len())
-            .filter(|&i| {
-                let p = world.particles();
-                p.state[i] == ParticleState::Active
-                    && p.position[i].distance_squared(centre) <= reach2
-            })
-            .collect();
+        let near = crate::region::members(world, self.radius, self.centre);
         let Some((particles, sites)) = world.lattice_mut() else {
             return Ok(());
         };
