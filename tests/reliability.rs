@@ -1003,3 +1003,43 @@ fn a_lattice_replica_killed_with_sigkill_resumes_byte_identical() {
     let names: Vec<&str> = frames[0].columns.iter().map(|c| c.0.as_str()).collect();
     assert_eq!(names, ["n_hit", "n_no_hit"]);
 }
+
+#[test]
+fn a_shaken_lattice_killed_with_sigkill_resumes_byte_identical() {
+    // the Kob-Andersen gas through an orifice, clogging and shaken free
+    // (LatticeShake draws from the replica's stream), its clogs followed,
+    // checkpointed often: killed and resumed, the bytes of a run never
+    // interrupted
+    let dir = tempfile::tempdir().unwrap();
+    let base: Vec<String> = vec![
+        "run".into(),
+        scenario("lattice/kob-andersen-hopper.toml"),
+        "--set".into(),
+        "run.measure=200000".into(),
+        "--set".into(),
+        "run.checkpoint=10000".into(),
+        "--threads".into(),
+        "2".into(),
+    ];
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
+    let o = run(&args(&base, &whole));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut child = spawn(&args(&base, &killed));
+    let cp = killed.join("checkpoints/p0000-r0000.json");
+    wait_for("a checkpoint", || cp.exists());
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(
+        json_files(&killed.join("replicas")).len() < 2,
+        "killed before the end"
+    );
+    let o = run(&args(&base, &killed));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_same_results(&whole, &killed);
+    // the shaking happened
+    let r: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("replicas/p0000-r0000.json")).unwrap())
+            .unwrap();
+    assert!(r["unclogs"].as_u64().unwrap() > 10, "{}", r["unclogs"]);
+}
