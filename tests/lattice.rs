@@ -703,3 +703,61 @@ fn a_hop_from_outside_the_model_carries_the_sites_model_bits() {
     assert_ne!(sites.state[set.slot(to)] & OCCUPIED, 0);
     invariants::check(&e.world, expect(&e.world)).unwrap();
 }
+
+#[test]
+fn a_shaken_void_model_follows_every_void_the_shaking_leaves() {
+    // a full box drained by the void model releasing rarely, shaken near
+    // its orifice whenever 5 steps pass without egress: the holes the
+    // shaking leaves under particles must climb as voids do (the model
+    // follows every void after a perturbation, Dynamics::world_changed),
+    // not stay where they are with the particles above them stuck
+    use discflow::core::engine::RunControl;
+    use discflow::core::sites::Direction;
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/snapshot/small-void.toml"
+    ))
+    .unwrap();
+    let loaded = load(
+        &text,
+        &[
+            "particles.0.count=448",
+            "model.release=0.05",
+            "run.warmup=0",
+            "run.measure=3000",
+            "run.clog_time=inf",
+            "unclog={after=5.0, perturbation={type=\"LatticeShake\", radius=6.0, cycles=5}}",
+        ],
+    );
+    let mut e = replica::engine(&loaded, 21).unwrap();
+    let out = e.run_with(&loaded.plan, RunControl::default()).unwrap();
+    let unclogs = out
+        .monitors
+        .iter()
+        .find(|(k, _)| k == "Unclog")
+        .map(|(_, v)| v["unclogs"].as_u64().unwrap())
+        .unwrap();
+    assert!(unclogs > 50, "{unclogs}");
+    // the holes under particles now, then after the rows' worth of steps
+    // it takes a void to climb out (without shaking): only the voids
+    // released since remain
+    let holes_under_particles = |w: &World| {
+        let sites = w.sites().unwrap();
+        let set = sites.set();
+        (0..set.rows())
+            .flat_map(|r| set.columns(r).map(move |c| Site::new(r, c)))
+            .filter(|&s| {
+                sites.is_free(s)
+                    && [Direction::UpLeft, Direction::UpRight]
+                        .into_iter()
+                        .filter_map(|d| set.neighbour(s, d))
+                        .any(|n| sites.state[set.slot(n)] & OCCUPIED != 0)
+            })
+            .count()
+    };
+    let rows = e.world.sites().unwrap().set().rows() as u64;
+    e.advance(2 * rows).unwrap();
+    let left = holes_under_particles(&e.world);
+    eprintln!("holes under particles after {unclogs} shakes: {left}");
+    assert!(left <= 10, "{left} holes under particles");
+}

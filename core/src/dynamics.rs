@@ -205,8 +205,9 @@ pub trait Dynamics: Send {
     fn step(&mut self, world: &mut World, rng: &mut SimRng, events: &mut Events) -> Result<f64>;
 
     /// Called after something other than the dynamics moved particles
-    /// between two steps (a perturbation of `[unclog]`), before the next
-    /// step: rebuild whatever the dynamics keep that is derived from the
+    /// between two steps (a perturbation of `[unclog]`; a monitor that
+    /// says [`crate::monitor::Verdict::perturbed`]), before the next step or
+    /// the end of the window: rebuild whatever the dynamics keep that is derived from the
     /// world's positions or sites (an index of which particle is on which
     /// site, say). The default does nothing, which is right for dynamics
     /// that read the world afresh at every step.

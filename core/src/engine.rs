@@ -27,7 +27,7 @@ use crate::dynamics::Dynamics;
 use crate::error::{Error, Result};
 use crate::event::Events;
 use crate::invariants::{self, Expectations};
-use crate::monitor::{Monitor, Verdict};
+use crate::monitor::Monitor;
 use crate::observer::{self, Observer, Scheduled};
 use crate::rng::SimRng;
 use crate::world::World;
@@ -572,10 +572,10 @@ impl Engine {
                     &mut self.world,
                     &mut self.rng,
                 )?;
-                stopped_early |= verdict == Verdict::EndWindow;
-                perturbed |= verdict == Verdict::Perturbed;
+                stopped_early |= verdict.end_window;
+                perturbed |= verdict.perturbed;
             }
-            if perturbed && !stopped_early {
+            if perturbed {
                 self.dynamics.world_changed(&self.world)?;
             }
             if stopped_early {
@@ -622,6 +622,7 @@ mod tests {
     use crate::boundary::Boundary;
     use crate::event::Event;
     use crate::geometry::{Primitive, Surface};
+    use crate::monitor::Verdict;
     use crate::particles::Particles;
     use crate::scene::Scene;
     use crate::trigger::Trigger;
@@ -710,9 +711,9 @@ mod tests {
         ) -> Result<Verdict> {
             self.seen += events.len() as u64;
             Ok(if self.seen >= self.n {
-                Verdict::EndWindow
+                Verdict::END_WINDOW
             } else {
-                Verdict::Continue
+                Verdict::CONTINUE
             })
         }
         fn finish(&self, end: Mark) -> serde_json::Value {

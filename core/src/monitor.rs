@@ -21,16 +21,32 @@ use crate::rng::SimRng;
 use crate::world::World;
 
 /// What a monitor asks for after a step.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Verdict {
-    /// Go on.
-    Continue,
-    /// Go on: the monitor moved particles (a perturbation), so the
-    /// dynamics are told before the next step ([`crate::Dynamics::world_changed`]).
-    Perturbed,
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Verdict {
+    /// The monitor moved particles (a perturbation): the dynamics are told
+    /// before anything else reads them ([`crate::Dynamics::world_changed`]).
+    pub perturbed: bool,
     /// End the measurement window after this step (a clogged run that need
     /// not go on, the last perturbation allowed).
-    EndWindow,
+    pub end_window: bool,
+}
+
+impl Verdict {
+    /// Go on.
+    pub const CONTINUE: Verdict = Verdict {
+        perturbed: false,
+        end_window: false,
+    };
+    /// End the window after this step.
+    pub const END_WINDOW: Verdict = Verdict {
+        perturbed: false,
+        end_window: true,
+    };
+    /// Go on, the world perturbed.
+    pub const PERTURBED: Verdict = Verdict {
+        perturbed: true,
+        end_window: false,
+    };
 }
 
 /// Follows the flow through the measurement window.
@@ -39,8 +55,9 @@ pub enum Verdict {
 /// step — its observers done — [`Monitor::after_step`] with the step's
 /// events and where the window is, in the order the monitors were given;
 /// finally [`Monitor::finish`] with where the window ended. A monitor that
-/// changes the world keeps its invariants (as a perturbation does) and draws
-/// randomness from `rng` only. [`Monitor::save_state`] and
+/// changes the world keeps its invariants (as a perturbation does), draws
+/// randomness from `rng` only, and says so in its verdict
+/// ([`Verdict::perturbed`]). [`Monitor::save_state`] and
 /// [`Monitor::restore_state`] carry its tally through a checkpoint.
 ///
 /// ```
@@ -57,7 +74,7 @@ pub enum Verdict {
 ///     fn setup(&mut self, _plan: &RunPlan) { self.seen = 0; }
 ///     fn after_step(&mut self, events: &[Event], _info: &StepInfo, _w: &mut World, _r: &mut SimRng) -> Result<Verdict> {
 ///         self.seen += events.iter().filter(|e| matches!(e, Event::Egress { .. })).count() as u64;
-///         Ok(if self.seen >= self.n { Verdict::EndWindow } else { Verdict::Continue })
+///         Ok(if self.seen >= self.n { Verdict::END_WINDOW } else { Verdict::CONTINUE })
 ///     }
 ///     fn finish(&self, end: Mark) -> serde_json::Value {
 ///         serde_json::json!({ "seen": self.seen, "steps": end.step })

@@ -89,6 +89,13 @@ pub trait Observer: Debug + Send + Sync + dyn_clone::DynClone {
         Trigger::EVERY_STEP
     }
 
+    /// Whether this observer must see every step (its measure is wrong
+    /// otherwise, as a clog detector's): the loader then refuses an
+    /// `every`. Default: no.
+    fn watches_every_step(&self) -> bool {
+        false
+    }
+
     /// Called once per replica, before [`Observer::setup`], by runs that
     /// keep files (`discflow run`): the output folder and the replica's
     /// name (`p0000-r0000`). Observers that write files of their own put

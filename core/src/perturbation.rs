@@ -8,7 +8,7 @@ use crate::recycler::Recycler;
 use crate::rng::SimRng;
 use crate::world::World;
 
-/// Acts on a world in which no disc has left for `[unclog] after` model
+/// Acts on a world in which no particle has left for `[unclog] after` model
 /// time, to break the arch that holds the flow: the engine calls
 /// [`Perturbation::perturb`] between two measured steps, then goes on; the
 /// perturbation takes no model time. It draws only from `rng` (the

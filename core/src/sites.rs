@@ -31,9 +31,10 @@ pub const OPEN: u8 = 1;
 pub const EXIT: u8 = 2;
 /// A particle sits on the site.
 pub const OCCUPIED: u8 = 4;
-/// The bits of a site's state a model may use for itself: what it keeps of
-/// the particle on the site (an orientation), which goes with the particle
-/// when something other than the model moves it ([`Sites::hop`]).
+/// The bits of a site's state a model may use for itself (an orientation
+/// of the particle on it). [`Sites::hop`] moves them with the particle;
+/// `occupy`, `vacate` and `clear` leave them as they are, for the model to
+/// keep.
 pub const MODEL_BITS: u8 = !(OPEN | EXIT | OCCUPIED);
 
 /// A site: its row and column, in one word (the row in the high half).
@@ -243,6 +244,8 @@ impl Sites {
     /// Moves particle `i` from its site to `to` (open and empty), its
     /// site's [`MODEL_BITS`] with it.
     pub fn hop(&mut self, i: usize, to: Site) {
+        debug_assert!(self.site[i] != Site::NONE, "particle {i} is on no site");
+        debug_assert!(self.is_free(to), "the site hopped to is not open and empty");
         let from = self.set.slot(self.site[i]);
         let bits = self.state[from] & MODEL_BITS;
         self.state[from] &= !(OCCUPIED | MODEL_BITS);

@@ -47,8 +47,8 @@ use crate::survival::Survival;
 /// `ccdf-avalanches.csv` and `survival-clog.csv` (with the band).
 ///
 /// It needs every replica in the combination, so the run must not discard
-/// the clogged ones: set `run.clog_time = inf`. It watches every step (do
-/// not set `every`).
+/// the clogged ones: set `run.clog_time = inf`. It watches every step (an
+/// `every` is refused).
 ///
 /// ```toml
 /// [[observers]]
@@ -308,6 +308,10 @@ impl Observer for Clogging {
     }
 
     fn combines_every_replica(&self) -> bool {
+        true
+    }
+
+    fn watches_every_step(&self) -> bool {
         true
     }
 

@@ -516,7 +516,14 @@ fn triggers(scenario: &Scenario, every: &[Option<f64>]) -> Result<Vec<Trigger>, 
     let mut out = Vec::with_capacity(scenario.observers.len());
     for (i, o) in scenario.observers.iter().enumerate() {
         let field = format!("observers.{i}.every");
-        out.push(match every.get(i).copied().flatten() {
+        let given = every.get(i).copied().flatten();
+        if given.is_some() && o.watches_every_step() {
+            return Err(FieldError::new(
+                field,
+                format!("{} watches every step; remove `every`", o.typetag_name()),
+            ));
+        }
+        out.push(match given {
             None => o.default_trigger(),
             Some(t) if t == f64::INFINITY => Trigger::NEVER,
             Some(t) if t.is_nan() || t <= 0.0 => {

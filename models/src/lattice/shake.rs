@@ -7,9 +7,9 @@ use discflow_core::{
 use serde::{Deserialize, Serialize};
 
 /// Breaks a lattice model's clog with `cycles` passes of undriven hops:
-/// in each pass every particle on a site within `radius` of `centre` (the
-/// hopper's orifice is at the origin; default: every particle), in a fixed
-/// order, picks one of the lattice's directions uniformly (eight on the
+/// in each pass every particle that was within `radius` of `centre` when
+/// the shaking began (the hopper's orifice is at the origin; default:
+/// every particle), in index order, picks one of the lattice's directions uniformly (eight on the
 /// square lattice, diagonals included; six on the triangular one) and
 /// hops there if that site is open and empty. It never hops onto an exit,
 /// so no particle leaves by the shaking, and it ignores the model's
@@ -78,6 +78,10 @@ impl Perturbation for LatticeShake {
         let directions = set.directions();
         for _ in 0..self.cycles {
             for &i in &near {
+                if sites.site[i] == discflow_core::Site::NONE {
+                    // beyond the lattice's stored sites: nowhere to hop from
+                    continue;
+                }
                 let d = directions[rng::below(rng, directions.len() as u32) as usize];
                 let Some(to) = set.neighbour(sites.site[i], d) else {
                     continue;

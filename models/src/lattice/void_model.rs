@@ -327,11 +327,31 @@ impl Dynamics for VoidDynamics {
         Ok(())
     }
 
+    /// After a perturbation: which particle is on which slot, again, and
+    /// every void that can climb followed, in slot order — an open site
+    /// (not an exit) left empty under an occupied one, wherever the
+    /// perturbation left it. (The voids followed before may have been
+    /// filled, and the sites the shaken particles left are new voids.)
     fn world_changed(&mut self, world: &World) -> Result<()> {
-        // which particle is on which slot, again; a followed void that a
-        // perturbation filled is dropped at the next step, as one filled by
-        // a particle coming back
         self.index(world);
+        let l = &self.lattice;
+        let flags = l.flag_slice();
+        let occupied = |s: Site| {
+            let k = l.slot_of(s);
+            flags[k] & OPEN != 0 && self.occupant[k] != u32::MAX
+        };
+        self.voids = l
+            .sites_with_flags()
+            .filter(|&(s, f)| {
+                f & (OPEN | EXIT) == OPEN
+                    && self.occupant[l.slot_of(s)] == u32::MAX
+                    && [Direction::UpLeft, Direction::UpRight]
+                        .into_iter()
+                        .filter_map(|d| l.step(s, d))
+                        .any(occupied)
+            })
+            .map(|(s, _)| s)
+            .collect();
         Ok(())
     }
 

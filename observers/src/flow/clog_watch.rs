@@ -88,13 +88,13 @@ impl Monitor for ClogWatch {
             w.longest_steps = w.longest_steps.max(info.step - w.last_egress.step - 1);
             w.longest_time = w.longest_time.max(info.start - w.last_egress.time);
             w.last_egress = info.mark();
-            return Ok(Verdict::Continue);
+            return Ok(Verdict::CONTINUE);
         }
         let (steps, time) = info.mark().since(w.last_egress);
         Ok(if self.stop && self.clogs(steps, time) {
-            Verdict::EndWindow
+            Verdict::END_WINDOW
         } else {
-            Verdict::Continue
+            Verdict::CONTINUE
         })
     }
 

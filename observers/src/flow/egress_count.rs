@@ -42,7 +42,7 @@ impl Monitor for EgressCount {
         _rng: &mut SimRng,
     ) -> Result<Verdict> {
         self.egress += super::egress_in(events);
-        Ok(Verdict::Continue)
+        Ok(Verdict::CONTINUE)
     }
 
     fn finish(&self, _end: Mark) -> serde_json::Value {

@@ -85,15 +85,14 @@ impl Monitor for Unclog {
         };
         let (steps, time) = info.mark().since(since);
         if !self.after.exceeded(steps, time) {
-            return Ok(Verdict::Continue);
+            return Ok(Verdict::CONTINUE);
         }
         self.perturbation.perturb(world, rng, &self.recycler)?;
         st.unclogs += 1;
         st.last_unclog = info.mark();
-        Ok(if self.max.is_some_and(|m| st.unclogs >= m) {
-            Verdict::EndWindow
-        } else {
-            Verdict::Perturbed
+        Ok(Verdict {
+            perturbed: true,
+            end_window: self.max.is_some_and(|m| st.unclogs >= m),
         })
     }
 
