@@ -206,16 +206,14 @@ fn mc_args(checkpoints: bool) -> Vec<String> {
     v
 }
 
-#[test]
-fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
-    let dir = tempfile::tempdir().unwrap();
-    let base = mc_args(true);
-    let base: Vec<&str> = base.iter().map(String::as_str).collect();
-    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
-    let o = run(&args(&base, &whole));
+/// Runs `base` whole into `dir/whole`, then again into `dir/killed`,
+/// killed with SIGKILL once its first replica has a checkpoint (before the
+/// end) and run again to the end: the two folders hold the same results.
+fn killed_and_resumed(base: &[&str], dir: &Path) -> (PathBuf, PathBuf) {
+    let (whole, killed) = (dir.join("whole"), dir.join("killed"));
+    let o = run(&args(base, &whole));
     assert!(o.status.success(), "{}", stderr(&o));
-
-    let mut child = spawn(&args(&base, &killed));
+    let mut child = spawn(&args(base, &killed));
     let cp = killed.join("checkpoints/p0000-r0000.json");
     wait_for("a checkpoint", || cp.exists());
     child.kill().unwrap(); // SIGKILL
@@ -224,9 +222,18 @@ fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
         json_files(&killed.join("replicas")).len() < 2,
         "killed before the end"
     );
-    let o = run(&args(&base, &killed));
+    let o = run(&args(base, &killed));
     assert!(o.status.success(), "{}", stderr(&o));
     assert_same_results(&whole, &killed);
+    (whole, killed)
+}
+
+#[test]
+fn monte_carlo_replica_killed_with_sigkill_resumes_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = mc_args(true);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let (whole, killed) = killed_and_resumed(&base, dir.path());
     let frames = std::fs::read_to_string(whole.join("trajectories/p0000-r0001.xyz"))
         .unwrap()
         .matches("Properties=")
@@ -974,21 +981,7 @@ fn a_lattice_replica_killed_with_sigkill_resumes_byte_identical() {
         "2".into(),
     ];
     let base: Vec<&str> = base.iter().map(String::as_str).collect();
-    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
-    let o = run(&args(&base, &whole));
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mut child = spawn(&args(&base, &killed));
-    let cp = killed.join("checkpoints/p0000-r0000.json");
-    wait_for("a checkpoint", || cp.exists());
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    assert!(
-        json_files(&killed.join("replicas")).len() < 2,
-        "killed before the end"
-    );
-    let o = run(&args(&base, &killed));
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_same_results(&whole, &killed);
+    let (whole, _) = killed_and_resumed(&base, dir.path());
     // on one thread: the same files
     let one = dir.path().join("one");
     let mut single: Vec<&str> = base.clone();
@@ -1022,21 +1015,7 @@ fn a_shaken_lattice_killed_with_sigkill_resumes_byte_identical() {
         "2".into(),
     ];
     let base: Vec<&str> = base.iter().map(String::as_str).collect();
-    let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
-    let o = run(&args(&base, &whole));
-    assert!(o.status.success(), "{}", stderr(&o));
-    let mut child = spawn(&args(&base, &killed));
-    let cp = killed.join("checkpoints/p0000-r0000.json");
-    wait_for("a checkpoint", || cp.exists());
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    assert!(
-        json_files(&killed.join("replicas")).len() < 2,
-        "killed before the end"
-    );
-    let o = run(&args(&base, &killed));
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_same_results(&whole, &killed);
+    let (whole, _) = killed_and_resumed(&base, dir.path());
     // the shaking happened
     let r: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("replicas/p0000-r0000.json")).unwrap())
