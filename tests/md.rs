@@ -294,3 +294,49 @@ fn md_in_a_funnel_with_curved_shoulders_conserves_n_and_its_wall_forces_match() 
     }
     assert!(forces_match_brute_force(&loaded, &e.world) > 100);
 }
+
+#[test]
+fn the_largest_stable_step_is_refused_and_the_one_below_it_holds() {
+    // a disc resting on a floor (the mirror law: spring 2 eps/d², mass 1)
+    // oscillates about its rest height at ω = √2; velocity Verlet holds the
+    // oscillation bounded while ω dt < 2 and makes it grow beyond. The
+    // loader's check refuses dt from 2/ω = √2 up, for this disc
+    let limit = 2.0 / 2f64.sqrt();
+    let kinds = [(1.0, 1.0)];
+    assert!(
+        model(0.99 * limit, 0.1, 0.0)
+            .validate_for_particles(&kinds)
+            .is_ok()
+    );
+    let err = model(1.01 * limit, 0.1, 0.0)
+        .validate_for_particles(&kinds)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("velocity Verlet is unstable from dt = 1.4142"),
+        "{err}"
+    );
+    // rest overlap g m / k = 0.05 below the floor's reach, pushed 0.01
+    // further in
+    let floor = -10.0;
+    let rest = floor + 0.5 - 0.05;
+    let run = |dt: f64| {
+        let discs = [(DVec2::new(0.0, rest - 0.01), DVec2::ZERO, 1.0)];
+        let mut e = engine(free_world(&discs, floor), &model(dt, 0.1, 0.0));
+        let mut worst: f64 = 0.0;
+        for _ in 0..400 {
+            if e.advance(1).is_err() {
+                return f64::INFINITY;
+            }
+            worst = worst.max((e.world.particles().position[0].y - rest).abs());
+        }
+        worst
+    };
+    let below = run(0.95 * limit);
+    assert!(
+        below < 0.05,
+        "below the limit the oscillation grew to {below}"
+    );
+    let above = run(1.05 * limit);
+    assert!(above > 1.0, "above the limit it stayed within {above}");
+}

@@ -92,6 +92,13 @@ pub trait Model: Debug + Send + Sync + dyn_clone::DynClone {
         Ok(())
     }
 
+    /// Checks the model against the particles it will move: `kinds` holds
+    /// each `[[particles]]` group's diameter and mass. The error names the
+    /// field (`"dt"`). Default: any particles.
+    fn validate_for_particles(&self, _kinds: &[(f64, f64)]) -> Result<(), FieldError> {
+        Ok(())
+    }
+
     /// What kind of model this is.
     fn info(&self) -> ModelInfo;
 

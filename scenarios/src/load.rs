@@ -603,6 +603,14 @@ fn check_scenario(s: &Scenario) -> Result<(), FieldError> {
         ));
     }
     s.model.validate().map_err(|e| e.within("model"))?;
+    let kinds: Vec<(f64, f64)> = s
+        .particles
+        .iter()
+        .map(|g| (g.diameter, g.mass.unwrap_or(g.diameter * g.diameter)))
+        .collect();
+    s.model
+        .validate_for_particles(&kinds)
+        .map_err(|e| e.within("model"))?;
     if let Some(e) = &s.exit {
         e.validate().map_err(|e| e.within("exit"))?;
     }

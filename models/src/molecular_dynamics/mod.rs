@@ -86,6 +86,36 @@ impl Model for MolecularDynamics {
         self.contact.validate().map_err(|e| e.within("contact"))
     }
 
+    /// Velocity Verlet is unstable for a linear spring of angular frequency
+    /// `ω` once `dt ≥ 2/ω`: every contact then gains energy and the run
+    /// blows up. The stiffest contact is between the two kinds of disc
+    /// (or a disc and a wall, its mirror image) with the shortest contact
+    /// time `t_c = π/ω`; a `dt` from `2 t_c/π` up is refused.
+    fn validate_for_particles(&self, kinds: &[(f64, f64)]) -> Result<(), FieldError> {
+        let mut shortest = f64::INFINITY;
+        for (a, &(da, ma)) in kinds.iter().enumerate() {
+            for &(db, mb) in &kinds[a..] {
+                // two discs of reduced mass mu: as two equal ones of mass 2 mu
+                let two_mu = 2.0 * ma * mb / (ma + mb);
+                if let Some(t) = self.contact.contact_time(two_mu, 0.5 * (da + db)) {
+                    shortest = shortest.min(t);
+                }
+            }
+        }
+        let largest = 2.0 * shortest / std::f64::consts::PI;
+        if shortest.is_finite() && self.dt >= largest {
+            return Err(FieldError::new(
+                "dt",
+                format!(
+                    "{} is too large for the contact law: the stiffest contact lasts {shortest:.4} time units, and velocity Verlet is unstable from dt = {largest:.4}; choose dt well below that (a twentieth of a contact is {:.4})",
+                    self.dt,
+                    shortest / 20.0
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn steps(&self, duration: f64) -> Result<u64, String> {
         let steps = duration / self.dt;
         let whole = steps.round();
