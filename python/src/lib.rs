@@ -271,8 +271,9 @@ fn run_watching_signals<T: Send + 'static>(
 
 /// One replica of one point of a scenario, stepped from Python: the
 /// engine a run builds for that replica (the same seed, placement and
-/// dynamics, so the same starting state), without a run's windows and
-/// observers.
+/// dynamics, so the same starting state), without a run's windows,
+/// observers and monitors: an `[unclog]` table does not act here (run the
+/// scenario with `Scenario.run` for that); `egress_count` counts what left.
 #[pyclass(module = "discflow._discflow")]
 struct Simulation {
     /// Behind a lock: Python objects may be shared between threads.
