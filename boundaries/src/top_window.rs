@@ -1,7 +1,7 @@
 //! Reinjection at the top border (SPEC §2.4).
 
 use discflow_core::error::{finite, positive};
-use discflow_core::sites::{EXIT, OCCUPIED, OPEN, Site};
+use discflow_core::sites::{EXIT, OCCUPIED, OPEN, Site, is_free_state};
 use discflow_core::{
     DVec2, FieldError, PluginInfo, PluginKind, Reinjection, Scene, SimRng, World, inventory, rng,
 };
@@ -54,11 +54,6 @@ struct Window {
     run: Option<std::ops::Range<usize>>,
 }
 
-/// A free site's state: open, not occupied.
-fn free(state: u8) -> bool {
-    state & (OPEN | OCCUPIED) == OPEN
-}
-
 /// How many states of `block` are free, eight at a time: a byte is free
 /// when its `OPEN` bit is set and its `OCCUPIED` bit is not.
 fn free_in(block: &[u8]) -> usize {
@@ -72,7 +67,11 @@ fn free_in(block: &[u8]) -> usize {
         let x = u64::from_le_bytes(word);
         n += ((x >> o) & !(x >> c) & LOW).count_ones() as usize;
     }
-    n + chunks.remainder().iter().filter(|&&s| free(s)).count()
+    n + chunks
+        .remainder()
+        .iter()
+        .filter(|&&s| is_free_state(s))
+        .count()
 }
 
 impl Window {
@@ -80,7 +79,11 @@ impl Window {
     fn free_count(&self, state: &[u8]) -> usize {
         match &self.run {
             Some(run) => free_in(&state[run.clone()]),
-            None => self.slots.iter().filter(|&&k| free(state[k])).count(),
+            None => self
+                .slots
+                .iter()
+                .filter(|&&k| is_free_state(state[k]))
+                .count(),
         }
     }
 
@@ -89,7 +92,7 @@ impl Window {
         self.slots
             .iter()
             .zip(&self.centres)
-            .filter(|&(&k, _)| free(state[k]))
+            .filter(|&(&k, _)| is_free_state(state[k]))
             .nth(n)
             .map(|(_, &c)| c)
     }
@@ -240,7 +243,7 @@ mod tests {
         for start in 0..64 {
             for len in 0..40 {
                 let block = &states[start..start + len];
-                let want = block.iter().filter(|&&s| free(s)).count();
+                let want = block.iter().filter(|&&s| is_free_state(s)).count();
                 assert_eq!(free_in(block), want, "{block:?}");
             }
         }

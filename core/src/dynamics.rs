@@ -41,6 +41,14 @@ pub struct ModelInfo {
     pub default_reinjection: &'static str,
 }
 
+impl ModelInfo {
+    /// What its particles are called in messages: "particles" on sites,
+    /// "discs" otherwise.
+    pub fn particles(&self) -> &'static str {
+        if self.on_sites { "particles" } else { "discs" }
+    }
+}
+
 /// A model as written in a scenario file (`[model] type = "MonteCarlo"`):
 /// configuration that builds the per-replica [`Dynamics`].
 ///

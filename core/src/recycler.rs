@@ -106,12 +106,18 @@ impl Recycler {
     }
 
     /// Where particle `i` comes back, as the reinjection rule says (on
-    /// sites: only onto a free site — exclusion — else it waits).
-    fn spot(&mut self, i: usize, world: &World, rng: &mut SimRng) -> Option<DVec2> {
-        self.reinjection
-            .as_mut()?
-            .reinject(i, world, rng)
-            .filter(|&p| world.admits(i, p))
+    /// sites: only onto a free site — exclusion — else it waits); refused,
+    /// `Err(true)` when the refusal holds for every waiting particle
+    /// ([`Reinjection::refusal_is_for_all`]).
+    fn spot(&mut self, i: usize, world: &World, rng: &mut SimRng) -> Result<DVec2, bool> {
+        let Some(reinjection) = self.reinjection.as_mut() else {
+            return Err(false);
+        };
+        match reinjection.reinject(i, world, rng) {
+            Some(p) if world.admits(i, p) => Ok(p),
+            Some(_) => Err(false),
+            None => Err(reinjection.refusal_is_for_all()),
+        }
     }
 
     /// The start of a step: each waiting particle, first come first served,
@@ -127,13 +133,8 @@ impl Recycler {
             let Some(i) = self.waiting.pop_front() else {
                 break;
             };
-            let Some(reinjection) = self.reinjection.as_mut() else {
-                self.waiting.push_back(i);
-                continue;
-            };
-            let drawn = reinjection.reinject(i as usize, world, rng);
-            match drawn.filter(|&p| world.admits(i as usize, p)) {
-                Some(pos) => {
+            match self.spot(i as usize, world, rng) {
+                Ok(pos) => {
                     world.activate(i as usize, pos);
                     events.push(Event::Reentry {
                         particle: i,
@@ -143,11 +144,11 @@ impl Recycler {
                 }
                 // the rest would be refused too: they keep their order,
                 // as after a round of refusals
-                None if drawn.is_none() && reinjection.refusal_is_for_all() => {
+                Err(true) => {
                     self.waiting.push_front(i);
                     break;
                 }
-                None => self.waiting.push_back(i),
+                Err(false) => self.waiting.push_back(i),
             }
         }
     }
@@ -166,9 +167,8 @@ impl Recycler {
             particle: i as u32,
             position: world.position(i),
         });
-        let spot = self.spot(i, world, rng);
-        match spot {
-            Some(pos) => {
+        match self.spot(i, world, rng) {
+            Ok(pos) => {
                 world.move_to(i, pos);
                 events.push(Event::Reentry {
                     particle: i as u32,
@@ -176,7 +176,7 @@ impl Recycler {
                 });
                 true
             }
-            None => {
+            Err(_) => {
                 world.deactivate(i);
                 events.push(Event::Waiting { particle: i as u32 });
                 self.waiting.push_back(i as u32);
@@ -208,7 +208,7 @@ impl Recycler {
         events: &mut Events,
     ) -> Option<usize> {
         let &i = self.waiting.front()?;
-        let pos = self.spot(i as usize, world, rng)?;
+        let pos = self.spot(i as usize, world, rng).ok()?;
         self.waiting.pop_front();
         world.activate(i as usize, pos);
         events.push(Event::Reentry {

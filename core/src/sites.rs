@@ -37,6 +37,12 @@ pub const OCCUPIED: u8 = 4;
 /// keep.
 pub const MODEL_BITS: u8 = !(OPEN | EXIT | OCCUPIED);
 
+/// Whether a site of this state is open and empty.
+#[inline(always)]
+pub const fn is_free_state(state: u8) -> bool {
+    state & (OPEN | OCCUPIED) == OPEN
+}
+
 /// A site: its row and column, in one word (the row in the high half).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Site(pub u64);
@@ -221,8 +227,7 @@ impl Sites {
 
     /// Whether `site` is open and empty.
     pub fn is_free(&self, site: Site) -> bool {
-        let s = self.state[self.set.slot(site)];
-        s & (OPEN | OCCUPIED) == OPEN
+        is_free_state(self.state[self.set.slot(site)])
     }
 
     /// Puts particle `i` (on no site) on `site`.

@@ -33,7 +33,6 @@ pub struct Kick {
 impl Perturbation for Kick {
     fn validate(&self) -> Result<(), FieldError> {
         discflow_core::error::positive("speed", self.speed)?;
-        discflow_core::error::positive("radius", self.radius)?;
         crate::region::validate(Some(self.radius), self.centre)
     }
 

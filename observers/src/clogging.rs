@@ -355,13 +355,9 @@ impl Observer for Clogging {
     }
 
     fn finish(&mut self, _world: &World, plan: &RunPlan) -> Result<serde_json::Value> {
-        // a window ended early (by `[unclog] max`) ends at the last step
-        let end = if self.run.now > 0 {
-            self.run.now
-        } else {
-            plan.measure_steps()
-        };
-        to_json(self.run.result(end), plan)
+        // it saw every step: the last is where the window ended, early
+        // when `[unclog] max` ended it
+        to_json(self.run.result(self.run.now), plan)
     }
 
     fn highlights(&self, world: &World) -> Vec<Highlight> {

@@ -136,10 +136,13 @@ fn system(
     let seed = run_seed(loaded.scenario.seed, 0, 0);
     let mut engine = warm(loaded, overrides, seed)?;
     let n = engine.world.len();
-    let particles = if info.on_sites { "particles" } else { "discs" };
     eprintln!(
-        "{}: {n} {particles}, warm-up {} {}s, then {} × {steps} timed {what}",
-        loaded.scenario.name, loaded.scenario.run.warmup, info.time_unit, args.repeat
+        "{}: {n} {}, warm-up {} {}s, then {} × {steps} timed {what}",
+        loaded.scenario.name,
+        info.particles(),
+        loaded.scenario.run.warmup,
+        info.time_unit,
+        args.repeat
     );
     // one thread: a large replica would otherwise split its steps
     let one = pool_of(1)?;

@@ -33,11 +33,7 @@ pub(super) fn run(args: RunArgs) -> Result<(), Failure> {
             format!(
                 "{} {}, {} replica{} × ({} + {}) {unit}s",
                 first.particle_count(),
-                if first.model_info().on_sites {
-                    "particles"
-                } else {
-                    "discs"
-                },
+                first.model_info().particles(),
                 mine,
                 plural(mine),
                 first.scenario.run.warmup,

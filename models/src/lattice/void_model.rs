@@ -335,23 +335,19 @@ impl Dynamics for VoidDynamics {
     fn world_changed(&mut self, world: &World) -> Result<()> {
         self.index(world);
         let l = &self.lattice;
-        let flags = l.flag_slice();
-        let occupied = |s: Site| {
-            let k = l.slot_of(s);
-            flags[k] & OPEN != 0 && self.occupant[k] != u32::MAX
-        };
-        self.voids = l
+        let voids = l
             .sites_with_flags()
             .filter(|&(s, f)| {
                 f & (OPEN | EXIT) == OPEN
-                    && self.occupant[l.slot_of(s)] == u32::MAX
+                    && self.on(s).is_none()
                     && [Direction::UpLeft, Direction::UpRight]
                         .into_iter()
                         .filter_map(|d| l.step(s, d))
-                        .any(occupied)
+                        .any(|up| self.on(up).is_some())
             })
             .map(|(s, _)| s)
             .collect();
+        self.voids = voids;
         Ok(())
     }
 
