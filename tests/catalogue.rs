@@ -14,6 +14,9 @@ fn name_of(kind: PluginKind, example: &str) -> Result<&'static str, toml::de::Er
         PluginKind::Model => toml::from_str::<Box<dyn Model>>(example)?.typetag_name(),
         PluginKind::Proposal => toml::from_str::<Box<dyn MoveProposal>>(example)?.typetag_name(),
         PluginKind::Contact => toml::from_str::<Box<dyn ContactLaw>>(example)?.typetag_name(),
+        PluginKind::Friction => {
+            toml::from_str::<Box<dyn discflow::core::FrictionLaw>>(example)?.typetag_name()
+        }
         PluginKind::Acceptance => {
             toml::from_str::<Box<dyn AcceptanceRule>>(example)?.typetag_name()
         }

@@ -153,7 +153,7 @@ fn bad_command_lines_fail_with_clear_messages() {
         ),
         (
             vec!["example", "nope"],
-            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper, bench-hard-disc-070, bench-hard-disc-045, bench-md-box, bench-md-hopper-flow, bench-lattice-tetris-hopper\n".into(),
+            "error: no embedded scenario `nope`; known: quickstart, paper-hopper, bench-tetris-hopper, bench-md-hopper, bench-hard-disc-070, bench-hard-disc-045, bench-md-box, bench-md-hopper-flow, bench-md-hopper-friction, bench-lattice-tetris-hopper\n".into(),
         ),
         (
             vec!["plugins", "Nope"],
@@ -254,7 +254,7 @@ fn bench_reports_a_rate_and_rejects_unknown_systems() {
     assert_eq!(bad.status.code(), Some(2));
     assert_eq!(
         stderr(&bad),
-        "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, md-hopper-flow, lattice-tetris-hopper, all\n"
+        "error: --system nope: no such benchmark; known: hard-disc-070, hard-disc-045, tetris-hopper, md-box, md-hopper, md-hopper-flow, md-hopper-friction, lattice-tetris-hopper, all\n"
     );
 }
 

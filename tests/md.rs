@@ -25,6 +25,7 @@ fn model(dt: f64, gravity: f64, damping: f64) -> MolecularDynamics {
             stiffness: 1.0,
             damping,
         }),
+        friction: None,
         skin: 0.3,
         parallel_from: PARALLEL_FROM,
     }
@@ -258,6 +259,7 @@ fn a_blow_up_stops_with_an_error_naming_dt() {
             stiffness: 100.0,
             damping: 0.0,
         }),
+        friction: None,
         skin: 0.3,
         parallel_from: PARALLEL_FROM,
     };

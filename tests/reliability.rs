@@ -116,6 +116,19 @@ fn assert_same_results(a: &Path, b: &Path) {
             "{f} differs"
         );
     }
+    assert_same_replicas(a, b);
+}
+
+/// Every replica file of `b` equals the one of `a` outside its
+/// provenance, and so do the trajectories.
+fn assert_same_replicas(a: &Path, b: &Path) {
+    assert_same_replicas_but(a, b, "");
+}
+
+/// [`assert_same_replicas`], with the text `extra` taken out of `b`'s
+/// replica files (a parameter that changes how a run goes, not what it
+/// computes).
+fn assert_same_replicas_but(a: &Path, b: &Path, extra: &str) {
     let (ra, rb) = (
         json_files(&a.join("replicas")),
         json_files(&b.join("replicas")),
@@ -126,7 +139,7 @@ fn assert_same_results(a: &Path, b: &Path) {
         assert_eq!(x.file_name(), y.file_name());
         assert_eq!(
             common::outside_provenance(&std::fs::read(x).unwrap()),
-            common::outside_provenance(&std::fs::read(y).unwrap()),
+            common::outside_provenance(&std::fs::read(y).unwrap()).replacen(extra, "", 1),
             "{} differs",
             x.display()
         );
@@ -324,6 +337,77 @@ fn a_split_md_replica_killed_with_sigkill_resumes_byte_identical() {
     // parallel_from = 0: each replica's steps split over the two threads,
     // restored from a checkpoint into the split path
     md_resumes_byte_identical(&["--set", "model.parallel_from=0"]);
+}
+
+#[test]
+fn a_frictional_md_replica_killed_with_sigkill_resumes_byte_identical() {
+    // the spins, angles and contact histories come back from the checkpoint
+    md_resumes_byte_identical(&["--set", FRICTION]);
+}
+
+#[test]
+fn a_split_frictional_md_replica_killed_with_sigkill_resumes_byte_identical() {
+    md_resumes_byte_identical(&["--set", FRICTION, "--set", "model.parallel_from=0"]);
+}
+
+const FRICTION: &str = "model.friction={type=\"CundallStrack\", mu=0.5, rolling=0.05}";
+
+#[test]
+fn a_frictional_study_gives_the_same_bytes_on_one_thread_two_threads_and_a_split_replica() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = [
+        "run",
+        &scenario("bench/md-hopper-friction.toml"),
+        // the hopper scaled to 400 discs, its orifice kept wide enough to flow
+        "--set",
+        "particles.0.count=400",
+        "--set",
+        "boundaries.0.height=36.7",
+        "--set",
+        "boundaries.0.orifice=6.4",
+        "--set",
+        "boundaries.1.diameter=4.1",
+        "--set",
+        "boundaries.1.height=5.3",
+        "--set",
+        "run.warmup=1000",
+        "--set",
+        "run.measure=200",
+        "--set",
+        "observers=[{type=\"FlowRate\"}, {type=\"Trajectory\", every=100, final=true, format=\"gsd\"}]",
+        "--replicas",
+        "2",
+    ]
+    .map(String::from);
+    let base: Vec<&str> = base.iter().map(String::as_str).collect();
+    let mut outs = Vec::new();
+    for (name, extra) in [
+        ("one", &["--threads", "1"][..]),
+        ("two", &["--threads", "2"][..]),
+        (
+            "split",
+            &["--threads", "2", "--set", "model.parallel_from=0"][..],
+        ),
+    ] {
+        let out = dir.path().join(name);
+        let a: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
+        let o = run(&args(&a, &out));
+        assert!(o.status.success(), "{}", stderr(&o));
+        outs.push(out);
+    }
+    let replica = std::fs::read_to_string(outs[0].join("replicas/p0000-r0001.json")).unwrap();
+    assert!(
+        !replica.contains("\"egress\": 0,"),
+        "nothing flowed: {replica}"
+    );
+    let frames = gsd_frames(&outs[0].join("trajectories/p0000-r0001.gsd"));
+    let omega = &frames.last().unwrap().reals[0];
+    assert_eq!(omega.0, "omega");
+    assert!(omega.1.iter().any(|w| *w != 0.0), "no disc turned");
+    assert_same_results(&outs[0], &outs[1]);
+    // the split run's scenario says parallel_from = 0: its results, not
+    // its record, are those of the others
+    assert_same_replicas_but(&outs[0], &outs[2], "\n    \"model.parallel_from\": 0,");
 }
 
 /// Kills an MD run (with the `extra` arguments) during its measurement

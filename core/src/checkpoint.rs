@@ -69,8 +69,11 @@ pub struct ParticleSnapshot {
     pub velocity: Vec<DVec2>,
     /// Active or waiting.
     pub state: Vec<ParticleState>,
-    /// The model's columns, by name.
+    /// The model's integer columns, by name.
     pub columns: std::collections::BTreeMap<String, Vec<i64>>,
+    /// The model's real columns, by name (absent for a model with none).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub reals: std::collections::BTreeMap<String, Vec<f64>>,
 }
 
 impl ParticleSnapshot {
@@ -81,6 +84,7 @@ impl ParticleSnapshot {
             velocity: p.velocity.clone(),
             state: p.state.clone(),
             columns: p.columns.snapshot(),
+            reals: p.columns.snapshot_reals(),
         }
     }
 }

@@ -10,7 +10,12 @@
 //! it by name ([`Columns::view`]), with an error that names what the model
 //! does keep when it is not there.
 //!
-//! A column may be seen through *views*: the Monte Carlo model keeps its two
+//! A column holds whole numbers ([`ColumnKind::Integer`]: counters, flags)
+//! or reals ([`ColumnKind::Real`]: a frictional model's angular velocity
+//! and angle). A real column may say what it is in HOOMD's schema
+//! ([`Hoomd`]), so that GSD files carry it where OVITO and freud look.
+//!
+//! An integer column may be seen through *views*: the Monte Carlo model keeps its two
 //! counters in one number (one of them is always zero) and shows them as
 //! `n_hit` and `n_no_hit`. Files and observers see the views; the model
 //! works on the column.
@@ -22,6 +27,7 @@
 //! const HOPS: ColumnSpec = ColumnSpec {
 //!     name: "hops",
 //!     summary: "net hops up minus hops down",
+//!     kind: discflow_core::columns::ColumnKind::Integer,
 //!     views: &[
 //!         View { name: "up", summary: "net hops up", read: |v| v.max(0), restore: |c, v| c + v },
 //!         View { name: "down", summary: "net hops down", read: |v| v.min(0), restore: |c, v| c + v },
@@ -45,8 +51,37 @@ pub struct ColumnSpec {
     pub name: &'static str,
     /// What it holds, for `discflow plugins` and the documentation.
     pub summary: &'static str,
-    /// How files and observers see it; empty: as itself, under its name.
+    /// Whole numbers or reals.
+    pub kind: ColumnKind,
+    /// How files and observers see an integer column; empty: as itself,
+    /// under its name. A real column has none.
     pub views: &'static [View],
+}
+
+/// What a column holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnKind {
+    /// Whole numbers (`i64`).
+    Integer,
+    /// Reals (`f64`), with what they are in HOOMD's schema.
+    Real(Hoomd),
+}
+
+/// What a real column is in HOOMD's GSD schema, so that the trajectory
+/// writer also fills the chunk that other tools read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Hoomd {
+    /// Nothing HOOMD names: only discflow's own chunk.
+    None,
+    /// The angular velocity `ω` about `z` of a uniform disc: the writer
+    /// adds `particles/moment_inertia` `(0, 0, I)` with `I = m d² / 8` and
+    /// `particles/angmom` `(0, 0, 0, 2 I ω)` (HOOMD's quaternion momentum
+    /// of a body at its reference orientation).
+    AngularVelocity,
+    /// The angle `θ` about `z`, radians: `particles/orientation`
+    /// `(cos θ/2, 0, 0, sin θ/2)`. Written before the angular momentum,
+    /// which then uses it: `(−2 I ω sin θ/2, 0, 0, 2 I ω cos θ/2)`.
+    Angle,
 }
 
 /// One way of reading an integer column: what files and observers see.
@@ -63,11 +98,14 @@ pub struct View {
     pub restore: fn(i64, i64) -> i64,
 }
 
-/// A model's columns, for `N` particles: whole numbers (counters, flags).
+/// A model's columns, for `N` particles.
 #[derive(Debug, Clone, Default)]
 pub struct Columns {
     specs: Vec<ColumnSpec>,
+    /// An integer column's values (empty for a real column).
     data: Vec<Vec<i64>>,
+    /// A real column's values (empty for an integer column).
+    reals: Vec<Vec<f64>>,
 }
 
 /// A column or view that the model does not keep.
@@ -132,9 +170,19 @@ impl IntView<'_> {
 impl Columns {
     /// Zeroed columns of `specs` for `n` particles.
     pub fn new(specs: &[ColumnSpec], n: usize) -> Self {
+        let len = |real: bool| {
+            move |s: &ColumnSpec| {
+                if matches!(s.kind, ColumnKind::Real(_)) == real {
+                    n
+                } else {
+                    0
+                }
+            }
+        };
         Self {
             specs: specs.to_vec(),
-            data: specs.iter().map(|_| vec![0; n]).collect(),
+            data: specs.iter().map(len(false)).map(|n| vec![0; n]).collect(),
+            reals: specs.iter().map(len(true)).map(|n| vec![0.0; n]).collect(),
         }
     }
 
@@ -152,6 +200,13 @@ impl Columns {
         self.specs
             .iter()
             .position(|s| s.name == name)
+            .ok_or_else(|| self.missing(name))
+    }
+
+    fn real_index(&self, name: &str) -> Result<usize, MissingColumn> {
+        self.specs
+            .iter()
+            .position(|s| s.name == name && matches!(s.kind, ColumnKind::Real(_)))
             .ok_or_else(|| self.missing(name))
     }
 
@@ -200,6 +255,44 @@ impl Columns {
         }
     }
 
+    /// The real column `name`.
+    pub fn real(&self, name: &str) -> Result<&[f64], MissingColumn> {
+        self.real_index(name).map(|k| self.reals[k].as_slice())
+    }
+
+    /// The real column `name`, to change.
+    pub fn real_mut(&mut self, name: &str) -> Result<&mut [f64], MissingColumn> {
+        let k = self.real_index(name)?;
+        Ok(self.reals[k].as_mut_slice())
+    }
+
+    /// Takes the real column `name` out (an empty one stays in its place),
+    /// so that a dynamics can change it beside another column; put it back
+    /// with [`Columns::put_real`] before the step ends.
+    pub fn take_real(&mut self, name: &str) -> Result<Vec<f64>, MissingColumn> {
+        let k = self.real_index(name)?;
+        Ok(std::mem::take(&mut self.reals[k]))
+    }
+
+    /// Puts back what [`Columns::take_real`] took.
+    pub fn put_real(&mut self, name: &str, values: Vec<f64>) {
+        if let Ok(k) = self.real_index(name) {
+            self.reals[k] = values;
+        }
+    }
+
+    /// Every real column with what it is in HOOMD's schema, in declaration
+    /// order: what trajectories write.
+    pub fn reals(&self) -> impl Iterator<Item = (&'static str, Hoomd, &[f64])> + '_ {
+        self.specs
+            .iter()
+            .zip(&self.reals)
+            .filter_map(|(spec, values)| match spec.kind {
+                ColumnKind::Real(h) => Some((spec.name, h, values.as_slice())),
+                ColumnKind::Integer => None,
+            })
+    }
+
     /// The column or view called `name`, as observers and files see it.
     pub fn view(&self, name: &str) -> Result<IntView<'_>, MissingColumn> {
         self.views()
@@ -213,6 +306,7 @@ impl Columns {
         self.specs
             .iter()
             .zip(&self.data)
+            .filter(|(spec, _)| spec.kind == ColumnKind::Integer)
             .flat_map(|(spec, values)| {
                 let own = spec
                     .views
@@ -241,6 +335,9 @@ impl Columns {
         named: &dyn Fn(&str) -> Option<i64>,
     ) -> Result<(), String> {
         for (spec, values) in self.specs.iter().zip(&mut self.data) {
+            if spec.kind != ColumnKind::Integer {
+                continue;
+            }
             if spec.views.is_empty() {
                 values[i] = named(spec.name).unwrap_or(0);
                 continue;
@@ -283,41 +380,83 @@ impl Columns {
         Ok(())
     }
 
-    /// Bytes of the columns' data.
-    pub fn heap_bytes(&self) -> usize {
-        self.data.iter().map(|v| v.capacity() * 8).sum()
+    /// Sets particle `i`'s real columns from named values (a file read
+    /// back); a column missing from `named` counts as 0.
+    pub fn restore_reals_from(&mut self, i: usize, named: &dyn Fn(&str) -> Option<f64>) {
+        for (spec, values) in self.specs.iter().zip(&mut self.reals) {
+            if let ColumnKind::Real(_) = spec.kind {
+                values[i] = named(spec.name).unwrap_or(0.0);
+            }
+        }
     }
 
-    /// The columns by name, for a checkpoint.
+    /// Bytes of the columns' data.
+    pub fn heap_bytes(&self) -> usize {
+        self.data.iter().map(|v| v.capacity() * 8).sum::<usize>()
+            + self.reals.iter().map(|v| v.capacity() * 8).sum::<usize>()
+    }
+
+    /// The integer columns by name, for a checkpoint.
     pub fn snapshot(&self) -> BTreeMap<String, Vec<i64>> {
-        self.specs
-            .iter()
-            .zip(&self.data)
-            .map(|(s, v)| (s.name.to_string(), v.clone()))
+        self.of_kind(false)
+            .map(|k| (self.specs[k].name.to_string(), self.data[k].clone()))
             .collect()
     }
 
-    /// Puts back what [`Columns::snapshot`] saved; the error says what does
-    /// not fit.
-    pub fn restore(&mut self, saved: &BTreeMap<String, Vec<i64>>, n: usize) -> Result<(), String> {
-        if saved.len() != self.specs.len() {
-            let names: Vec<&String> = saved.keys().collect();
+    /// The real columns by name, for a checkpoint.
+    pub fn snapshot_reals(&self) -> BTreeMap<String, Vec<f64>> {
+        self.of_kind(true)
+            .map(|k| (self.specs[k].name.to_string(), self.reals[k].clone()))
+            .collect()
+    }
+
+    /// The indices of the integer (`real` false) or real columns.
+    fn of_kind(&self, real: bool) -> impl Iterator<Item = usize> + '_ {
+        (0..self.specs.len())
+            .filter(move |&k| matches!(self.specs[k].kind, ColumnKind::Real(_)) == real)
+    }
+
+    /// Puts back what [`Columns::snapshot`] and [`Columns::snapshot_reals`]
+    /// saved; the error says what does not fit.
+    pub fn restore(
+        &mut self,
+        saved: &BTreeMap<String, Vec<i64>>,
+        saved_reals: &BTreeMap<String, Vec<f64>>,
+        n: usize,
+    ) -> Result<(), String> {
+        let names = |real: bool| -> Vec<&'static str> {
+            self.of_kind(real).map(|k| self.specs[k].name).collect()
+        };
+        if saved.len() + saved_reals.len() != self.specs.len() {
+            let held: Vec<&String> = saved.keys().chain(saved_reals.keys()).collect();
+            let kept: Vec<&str> = names(false).into_iter().chain(names(true)).collect();
             return Err(format!(
-                "it holds the columns {names:?}, the model keeps {:?}",
-                self.specs.iter().map(|s| s.name).collect::<Vec<_>>()
+                "it holds the columns {held:?}, the model keeps {kept:?}"
             ));
         }
-        for (spec, data) in self.specs.iter().zip(&mut self.data) {
-            match saved.get(spec.name) {
-                Some(v) if v.len() == n => data.clone_from(v),
-                Some(v) => {
-                    return Err(format!(
-                        "its column `{}` holds {} values, the scenario has {n} particles",
-                        spec.name,
-                        v.len()
-                    ));
+        fn put<T: Clone>(
+            name: &str,
+            saved: &BTreeMap<String, Vec<T>>,
+            data: &mut Vec<T>,
+            n: usize,
+        ) -> Result<(), String> {
+            match saved.get(name) {
+                Some(v) if v.len() == n => {
+                    data.clone_from(v);
+                    Ok(())
                 }
-                None => return Err(format!("it lacks the model's column `{}`", spec.name)),
+                Some(v) => Err(format!(
+                    "its column `{name}` holds {} values, the scenario has {n} particles",
+                    v.len()
+                )),
+                None => Err(format!("it lacks the model's column `{name}`")),
+            }
+        }
+        for k in 0..self.specs.len() {
+            let name = self.specs[k].name;
+            match self.specs[k].kind {
+                ColumnKind::Integer => put(name, saved, &mut self.data[k], n)?,
+                ColumnKind::Real(_) => put(name, saved_reals, &mut self.reals[k], n)?,
             }
         }
         Ok(())
@@ -325,7 +464,8 @@ impl Columns {
 
     /// Whether every column has `n` values.
     pub fn all_of_len(&self, n: usize) -> bool {
-        self.data.iter().all(|v| v.len() == n)
+        self.of_kind(false).all(|k| self.data[k].len() == n)
+            && self.of_kind(true).all(|k| self.reals[k].len() == n)
     }
 }
 
@@ -336,6 +476,7 @@ mod tests {
     const STREAK: ColumnSpec = ColumnSpec {
         name: "streak",
         summary: "",
+        kind: ColumnKind::Integer,
         views: &[
             View {
                 name: "n_hit",
@@ -354,6 +495,7 @@ mod tests {
     const PLAIN: ColumnSpec = ColumnSpec {
         name: "flag",
         summary: "",
+        kind: ColumnKind::Integer,
         views: &[],
     };
 
@@ -392,17 +534,65 @@ mod tests {
         let mut c = Columns::new(&[STREAK], 3);
         c.int_mut("streak").unwrap()[2] = 9;
         let saved = c.snapshot();
+        let none = BTreeMap::new();
         let mut d = Columns::new(&[STREAK], 3);
-        d.restore(&saved, 3).unwrap();
+        d.restore(&saved, &none, 3).unwrap();
         assert_eq!(d.int("streak").unwrap(), [0, 0, 9]);
         let mut other = Columns::new(&[PLAIN], 3);
-        assert!(other.restore(&saved, 3).unwrap_err().contains("lacks"));
-        assert!(d.restore(&saved, 4).unwrap_err().contains("holds 3 values"));
+        assert!(
+            other
+                .restore(&saved, &none, 3)
+                .unwrap_err()
+                .contains("lacks")
+        );
+        assert!(
+            d.restore(&saved, &none, 4)
+                .unwrap_err()
+                .contains("holds 3 values")
+        );
         let none = Columns::default();
         assert_eq!(
             none.view("n_hit").unwrap_err().to_string(),
             "the model keeps no per-particle `n_hit` (it keeps no per-particle columns)"
         );
+    }
+
+    const OMEGA: ColumnSpec = ColumnSpec {
+        name: "omega",
+        summary: "",
+        kind: ColumnKind::Real(Hoomd::AngularVelocity),
+        views: &[],
+    };
+
+    #[test]
+    fn real_columns_are_apart_from_the_integer_views_and_round_trip() {
+        let mut c = Columns::new(&[STREAK, OMEGA], 2);
+        c.real_mut("omega").unwrap()[1] = -0.25;
+        assert_eq!(
+            c.views().map(|(n, _)| n).collect::<Vec<_>>(),
+            ["n_hit", "n_no_hit"]
+        );
+        let reals: Vec<_> = c.reals().collect();
+        assert_eq!(
+            reals,
+            [("omega", Hoomd::AngularVelocity, &[0.0, -0.25][..])]
+        );
+        assert!(c.real("streak").is_err(), "an integer column is not real");
+        assert!(
+            c.view("omega").is_err(),
+            "a real column has no integer view"
+        );
+        let (ints, reals) = (c.snapshot(), c.snapshot_reals());
+        assert_eq!(ints.keys().collect::<Vec<_>>(), ["streak"]);
+        let mut d = Columns::new(&[STREAK, OMEGA], 2);
+        d.restore(&ints, &reals, 2).unwrap();
+        assert_eq!(d.real("omega").unwrap(), [0.0, -0.25]);
+        assert!(
+            d.restore(&ints, &BTreeMap::new(), 2)
+                .unwrap_err()
+                .contains("omega")
+        );
+        assert!(d.all_of_len(2) && !Columns::new(&[OMEGA], 3).all_of_len(2));
     }
 
     #[test]

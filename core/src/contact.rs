@@ -56,6 +56,16 @@ pub trait ContactLaw: Debug + Send + Sync + dyn_clone::DynClone {
     fn validate(&self) -> Result<(), FieldError> {
         Ok(())
     }
+
+    /// The law's linear spring `k_n` (force per unit overlap) and normal
+    /// dashpot `b_n` (force per unit speed) between two discs of contact
+    /// diameter `d_ij`, if it has them: what a friction law scales its
+    /// tangential spring and dashpot from ([`crate::FrictionLaw`]).
+    /// Default: none (the law cannot take a friction law that needs them).
+    fn stiffness_and_damping(&self, d_ij: f64) -> Option<crate::NormalSpring> {
+        let _ = d_ij;
+        None
+    }
 }
 
 dyn_clone::clone_trait_object!(ContactLaw);

@@ -397,7 +397,7 @@ impl Engine {
             p.position.clone_from(&s.position);
             p.velocity.clone_from(&s.velocity);
             p.state.clone_from(&s.state);
-            p.columns.restore(&s.columns, n).map_err(bad)?;
+            p.columns.restore(&s.columns, &s.reals, n).map_err(bad)?;
         }
         self.world.rebuild_grid();
         self.ready = false;

@@ -24,7 +24,14 @@
 //! | `log/particles/discflow/position`, `…/velocity` | f64 × 2 | in simulation coordinates |
 //! | `log/particles/discflow/diameter` | f64 | |
 //! | `log/particles/discflow/<column>` | i64 | each of the model's columns as viewed ([`crate::columns`]): the Monte Carlo model's `n_hit`, `n_no_hit` |
+//! | `log/particles/discflow/<real column>` | f64 | each of the model's real columns: the frictional model's `omega`, `angle` |
 //! | `log/particles/discflow/active` | u8 | 1 inside the system, 0 waiting outside |
+//!
+//! A model whose discs rotate (its real columns say so, [`crate::columns::Hoomd`])
+//! also fills HOOMD's `particles/orientation` (f32 × 4, the quaternion of
+//! the angle about `z`), `particles/moment_inertia` (f32 × 3, `(0, 0, m d²/8)`)
+//! and `particles/angmom` (f32 × 4, HOOMD's quaternion momentum
+//! `2 q ⊗ (0, 0, 0, I ω)`).
 //!
 //! A file from another program (no `discflow` chunks) is read from its
 //! HOOMD chunks, in its own coordinates.
@@ -35,6 +42,7 @@ use glam::DVec2;
 use hoomd_gsd::file_layer::{GsdFile, Mode};
 use serde::{Deserialize, Serialize};
 
+use crate::columns::Hoomd;
 use crate::particles::ParticleState;
 use crate::world::World;
 use crate::xyz::Disc;
@@ -49,8 +57,8 @@ pub const MAX_TYPES: usize = 256;
 /// Where discflow's per-particle values are.
 const PER_PARTICLE: &str = "log/particles/discflow/";
 
-/// discflow's own per-particle chunks; any other whole-number chunk under
-/// [`PER_PARTICLE`] is one of a model's columns.
+/// discflow's own per-particle chunks; any other chunk under
+/// [`PER_PARTICLE`] is one of a model's columns (whole numbers or reals).
 const OWN: [&str; 4] = ["position", "velocity", "diameter", "active"];
 
 /// The first eight bytes of every GSD file.
@@ -78,6 +86,57 @@ pub struct Frame {
     /// The model's columns as viewed, in order (the Monte Carlo model's
     /// `n_hit`, `n_no_hit`): name and one value per disc.
     pub columns: Vec<(String, Vec<i64>)>,
+    /// The model's real columns, in order: name and one value per disc.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reals: Vec<(String, Vec<f64>)>,
+    /// HOOMD's rotational chunks, for a model whose discs rotate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<Box<Rotation>>,
+}
+
+/// HOOMD's rotational chunks of a frame, in HOOMD's precision.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rotation {
+    /// `particles/orientation`: `(cos θ/2, 0, 0, sin θ/2)`.
+    pub orientation: Vec<[f32; 4]>,
+    /// `particles/moment_inertia`: `(0, 0, I)`.
+    pub moment_inertia: Vec<[f32; 3]>,
+    /// `particles/angmom`: `2 q ⊗ (0, 0, 0, I ω)`.
+    pub angmom: Vec<[f32; 4]>,
+}
+
+impl Rotation {
+    /// The chunks of `world`'s discs, if its model gives them an angular
+    /// velocity ([`Hoomd::AngularVelocity`]); a disc of mass `m` and
+    /// diameter `d` is a uniform disc, `I = m d² / 8`.
+    fn of(world: &World) -> Option<Box<Rotation>> {
+        let p = world.particles();
+        let real = |role: Hoomd| p.columns.reals().find(|r| r.1 == role).map(|r| r.2);
+        let omega = real(Hoomd::AngularVelocity)?;
+        let angle = real(Hoomd::Angle);
+        let n = p.len();
+        let inertia: Vec<f64> = (0..n)
+            .map(|i| p.mass[i] * p.diameter[i] * p.diameter[i] / 8.0)
+            .collect();
+        let half = |i: usize| angle.map_or(0.0, |a| 0.5 * a[i]);
+        Some(Box::new(Rotation {
+            orientation: (0..n)
+                .map(|i| [half(i).cos() as f32, 0.0, 0.0, half(i).sin() as f32])
+                .collect(),
+            moment_inertia: inertia.iter().map(|&m| [0.0, 0.0, m as f32]).collect(),
+            angmom: (0..n)
+                .map(|i| {
+                    let l = 2.0 * inertia[i] * omega[i];
+                    [
+                        (-l * half(i).sin()) as f32,
+                        0.0,
+                        0.0,
+                        (l * half(i).cos()) as f32,
+                    ]
+                })
+                .collect(),
+        }))
+    }
 }
 
 impl Frame {
@@ -105,6 +164,12 @@ impl Frame {
                 .views()
                 .map(|(name, v)| (name.to_string(), v.to_vec()))
                 .collect(),
+            reals: p
+                .columns
+                .reals()
+                .map(|(name, _, v)| (name.to_string(), v.to_vec()))
+                .collect(),
+            rotation: Rotation::of(world),
         }
     }
 
@@ -118,6 +183,11 @@ impl Frame {
                 active: self.active[i] != 0,
                 values: self
                     .columns
+                    .iter()
+                    .map(|(name, v)| (name.clone(), v[i]))
+                    .collect(),
+                reals: self
+                    .reals
                     .iter()
                     .map(|(name, v)| (name.clone(), v[i]))
                     .collect(),
@@ -188,6 +258,11 @@ impl Writer {
         g.write_arrays("particles/position", centred)?;
         let v32 = f.velocity.iter().map(|v| [v[0] as f32, v[1] as f32, 0.0]);
         g.write_arrays("particles/velocity", v32)?;
+        if let Some(r) = &f.rotation {
+            g.write_arrays("particles/orientation", r.orientation.iter().copied())?;
+            g.write_arrays("particles/moment_inertia", r.moment_inertia.iter().copied())?;
+            g.write_arrays("particles/angmom", r.angmom.iter().copied())?;
+        }
         g.write_scalars("log/discflow/time", [f.time])?;
         g.write_scalars("log/discflow/box_centre", f.centre)?;
         g.write_arrays(
@@ -203,6 +278,9 @@ impl Writer {
             f.diameter.iter().copied(),
         )?;
         for (name, values) in &f.columns {
+            g.write_scalars(&format!("{PER_PARTICLE}{name}"), values.iter().copied())?;
+        }
+        for (name, values) in &f.reals {
             g.write_scalars(&format!("{PER_PARTICLE}{name}"), values.iter().copied())?;
         }
         g.write_scalars("log/particles/discflow/active", f.active.iter().copied())?;
@@ -391,22 +469,46 @@ impl Reader {
             .filter(|(_, name)| !OWN.contains(name))
             .collect();
         names.sort_unstable();
-        let mut columns = Vec::with_capacity(names.len());
+        let (mut columns, mut reals) = (Vec::with_capacity(names.len()), Vec::new());
         for (_, name) in names {
             let chunk = format!("{PER_PARTICLE}{name}");
-            let is_int = self
+            let kind = self
                 .holder(k, &chunk)
                 .and_then(|f| self.file.find_chunk(f, &chunk))
-                .and_then(|e| e.data_type())
-                == Some(hoomd_gsd::file_layer::DataType::I64);
-            if !is_int {
-                continue;
-            }
-            if let Some(values) = self.scalars::<i64>(k, &chunk)? {
+                .and_then(|e| e.data_type());
+            use hoomd_gsd::file_layer::DataType;
+            if kind == Some(DataType::I64) {
+                if let Some(values) = self.scalars::<i64>(k, &chunk)? {
+                    sized(&chunk, values.len())?;
+                    columns.push((name.to_string(), values));
+                }
+            } else if kind == Some(DataType::F64)
+                && let Some(values) = self.scalars::<f64>(k, &chunk)?
+            {
                 sized(&chunk, values.len())?;
-                columns.push((name.to_string(), values));
+                if values.iter().any(|x| !x.is_finite()) {
+                    return Err(format!("{chunk}: expected finite values"));
+                }
+                reals.push((name.to_string(), values));
             }
         }
+        let rotation = match (
+            self.arrays::<f32, 4>(k, "particles/orientation")?,
+            self.arrays::<f32, 3>(k, "particles/moment_inertia")?,
+            self.arrays::<f32, 4>(k, "particles/angmom")?,
+        ) {
+            (Some(orientation), Some(moment_inertia), Some(angmom)) => {
+                sized("particles/orientation", orientation.len())?;
+                sized("particles/moment_inertia", moment_inertia.len())?;
+                sized("particles/angmom", angmom.len())?;
+                Some(Box::new(Rotation {
+                    orientation,
+                    moment_inertia,
+                    angmom,
+                }))
+            }
+            _ => None,
+        };
         let finite = |v: &[[f64; 2]]| v.iter().flatten().all(|x| x.is_finite());
         if !finite(&position) || !finite(&velocity) {
             return Err("expected finite positions and velocities".into());
@@ -421,6 +523,8 @@ impl Reader {
             diameter,
             active,
             columns,
+            reals,
+            rotation,
         })
     }
 }

@@ -14,6 +14,7 @@
 //! | [`MoveProposal`] | proposes a trial displacement | particle | – |
 //! | [`AcceptanceRule`] | accepts or rejects a [`Trial`] | world | – |
 //! | [`ContactLaw`] | normal force between touching soft discs (MD) | pair | – |
+//! | [`FrictionLaw`] | tangential force and rolling resistance of a contact (MD) | pair, its history | its history |
 //! | [`Boundary`] | fixed geometry: surface distance and normal | – | – |
 //! | [`Exit`] | says when a particle has left the system | position | – |
 //! | [`Reinjection`] | says where a particle that left comes back | world | – |
@@ -37,6 +38,7 @@ pub mod engine;
 pub mod error;
 pub mod event;
 pub mod exit;
+pub mod friction;
 pub mod geometry;
 pub mod grid;
 pub mod gsd;
@@ -72,6 +74,7 @@ pub use engine::{Engine, Phase, RunControl, RunOutcome, RunPlan, StepInfo};
 pub use error::{Error, FieldError, Result};
 pub use event::{Event, Events};
 pub use exit::{Exit, ExitRule};
+pub use friction::{FrictionLaw, NormalSpring};
 pub use geometry::{Aabb, Primitive, Surface};
 pub use glam::DVec2;
 pub use hop::{Hop, HopProposal, HopRule, LatticeView};

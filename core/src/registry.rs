@@ -26,6 +26,8 @@ pub enum PluginKind {
     Acceptance,
     /// `[model] contact = {...}` (molecular dynamics).
     Contact,
+    /// `[model] friction = {...}` (molecular dynamics).
+    Friction,
     /// `[model] proposal = {...}` (a lattice model).
     HopProposal,
     /// `[model] acceptance = {...}` (a lattice model).
@@ -48,13 +50,14 @@ pub enum PluginKind {
 
 impl PluginKind {
     /// Every kind, in the order a scenario file uses them.
-    pub const ALL: [PluginKind; 13] = [
+    pub const ALL: [PluginKind; 14] = [
         PluginKind::Placement,
         PluginKind::Boundary,
         PluginKind::Model,
         PluginKind::Proposal,
         PluginKind::Acceptance,
         PluginKind::Contact,
+        PluginKind::Friction,
         PluginKind::HopProposal,
         PluginKind::HopRule,
         PluginKind::Exit,
@@ -71,6 +74,7 @@ impl PluginKind {
             PluginKind::Proposal => "[model] proposal",
             PluginKind::Acceptance => "[model] acceptance",
             PluginKind::Contact => "[model] contact",
+            PluginKind::Friction => "[model] friction",
             PluginKind::HopProposal => "[model] proposal (lattice models)",
             PluginKind::HopRule => "[model] acceptance (lattice models)",
             PluginKind::Boundary => "[[boundaries]]",

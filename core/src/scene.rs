@@ -302,10 +302,23 @@ impl Scene {
         r: f64,
         mut f: impl FnMut(Surface, f64),
     ) {
+        self.contacts_among_ids_keyed(ids, p, r, |_, s, damping| f(s, damping));
+    }
+
+    /// [`Scene::contacts_among_ids`], each contact with the index of its
+    /// piece (what a contact's history is kept under).
+    #[inline(always)]
+    pub fn contacts_among_ids_keyed(
+        &self,
+        ids: &[u32],
+        p: DVec2,
+        r: f64,
+        mut f: impl FnMut(u32, Surface, f64),
+    ) {
         for &k in ids {
             let piece = &self.all[k as usize];
             if let Some(s) = self.touch(piece, p, r) {
-                f(s, self.damping[piece.boundary()]);
+                f(k, s, self.damping[piece.boundary()]);
             }
         }
     }

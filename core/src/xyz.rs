@@ -32,6 +32,9 @@ pub fn properties(world: &World) -> String {
     for (name, _) in world.particles().columns.views() {
         let _ = write!(s, ":{name}:I:1");
     }
+    for (name, _, _) in world.particles().columns.reals() {
+        let _ = write!(s, ":{name}:R:1");
+    }
     s.push_str(":active:I:1");
     s
 }
@@ -40,6 +43,7 @@ pub fn properties(world: &World) -> String {
 pub fn write_frame(out: &mut String, world: &World, step: u64, time: f64) {
     let p = world.particles();
     let views: Vec<_> = p.columns.views().map(|(_, v)| v).collect();
+    let reals: Vec<_> = p.columns.reals().map(|(_, _, v)| v).collect();
     let a = world.scene().area();
     let size = a.max - a.min;
     let pbc = if world.scene().periodic().is_some() {
@@ -67,6 +71,9 @@ pub fn write_frame(out: &mut String, world: &World, step: u64, time: f64) {
         for view in &views {
             let _ = write!(out, " {}", view.get(i));
         }
+        for values in &reals {
+            let _ = write!(out, " {}", values[i]);
+        }
         let _ = writeln!(out, " {}", u8::from(p.state[i] == ParticleState::Active));
     }
 }
@@ -85,12 +92,20 @@ pub struct Disc {
     /// The file's other whole-number properties, by name: what a model's
     /// columns are read back from (`n_hit`, `n_no_hit`).
     pub values: Vec<(String, i64)>,
+    /// The file's other real properties of one value, by name: what a
+    /// model's real columns are read back from (`omega`, `angle`).
+    pub reals: Vec<(String, f64)>,
 }
 
 impl Disc {
     /// The value of the whole-number property `name`, if the file has it.
     pub fn value(&self, name: &str) -> Option<i64> {
         self.values.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
+    }
+
+    /// The value of the real property `name`, if the file has it.
+    pub fn real(&self, name: &str) -> Option<f64> {
+        self.reals.iter().find(|(n, _)| n == name).map(|(_, v)| *v)
     }
 }
 
@@ -113,6 +128,8 @@ struct Columns {
     active: Option<usize>,
     /// Other whole-number properties of one value: name and place.
     ints: Vec<(String, usize)>,
+    /// Other real properties of one value: name and place.
+    reals: Vec<(String, usize)>,
     width: usize,
 }
 
@@ -145,6 +162,9 @@ fn columns(comment: &str, line: usize) -> Result<Columns, String> {
             Some(s) => *s = Some(at),
             None if t[1].eq_ignore_ascii_case("I") && count == 1 => {
                 c.ints.push((t[0].to_string(), at))
+            }
+            None if t[1].eq_ignore_ascii_case("R") && count == 1 => {
+                c.reals.push((t[0].to_string(), at))
             }
             None => {}
         }
@@ -209,6 +229,11 @@ fn disc(fields: &[&str], c: &Columns, line: usize) -> Result<Disc, String> {
         .iter()
         .map(|(name, k)| Ok((name.clone(), int(*k)?)))
         .collect::<Result<Vec<_>, String>>()?;
+    let reals = c
+        .reals
+        .iter()
+        .map(|(name, k)| Ok((name.clone(), num(*k)?)))
+        .collect::<Result<Vec<_>, String>>()?;
     let active = match c.active {
         Some(k) => match fields[k] {
             "1" | "T" | "true" => true,
@@ -223,6 +248,7 @@ fn disc(fields: &[&str], c: &Columns, line: usize) -> Result<Disc, String> {
         diameter,
         active,
         values,
+        reals,
     })
 }
 

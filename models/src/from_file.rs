@@ -114,6 +114,8 @@ impl Placement for FromFile {
                 p.columns.restore_from(i, &named).map_err(|m| {
                     FieldError::new("placement.file", format!("{here}: disc {i}: {m}"))
                 })?;
+                p.columns
+                    .restore_reals_from(i, &|name: &str| discs[i].real(name));
             }
         }
         let area = world.scene().area();

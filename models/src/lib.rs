@@ -16,6 +16,7 @@
 //! a loop compiled for it — the built-in plugins are registered that way,
 //! and a user's crate registers its own in one line.
 
+pub mod cundall_strack;
 pub mod from_file;
 pub mod gaussian_tetris;
 pub mod hard_core;
@@ -33,6 +34,7 @@ pub mod shake;
 pub mod tetris_counters;
 pub mod uniform_disc;
 
+pub use cundall_strack::CundallStrack;
 pub use from_file::FromFile;
 pub use kick::Kick;
 pub use lattice_fill::Lattice;

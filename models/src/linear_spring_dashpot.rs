@@ -1,7 +1,7 @@
 //! The linear spring-dashpot contact (SPEC §3).
 
 use discflow_core::error::{non_negative, positive};
-use discflow_core::{ContactLaw, FieldError, PluginInfo, PluginKind, inventory};
+use discflow_core::{ContactLaw, FieldError, NormalSpring, PluginInfo, PluginKind, inventory};
 use serde::{Deserialize, Serialize};
 
 /// `F = (stiffness / d_ij²) · delta − damping · v_n` along the contact
@@ -47,6 +47,14 @@ impl ContactLaw for LinearSpringDashpot {
     fn validate(&self) -> Result<(), FieldError> {
         positive("stiffness", self.stiffness)?;
         non_negative("damping", self.damping)
+    }
+
+    #[inline(always)]
+    fn stiffness_and_damping(&self, d_ij: f64) -> Option<NormalSpring> {
+        Some(NormalSpring {
+            stiffness: self.stiffness / (d_ij * d_ij),
+            damping: self.damping,
+        })
     }
 }
 

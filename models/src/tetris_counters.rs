@@ -21,7 +21,7 @@
 //! assert_eq!((n_hit.read)(streak), -1);
 //! ```
 
-use discflow_core::columns::{ColumnSpec, View};
+use discflow_core::columns::{ColumnKind, ColumnSpec, View};
 
 /// The column's name.
 pub const NAME: &str = "streak";
@@ -30,6 +30,7 @@ pub const NAME: &str = "streak";
 pub const STREAK: ColumnSpec = ColumnSpec {
     name: NAME,
     summary: "the Tetris counters in one number: n_no_hit = max(streak, 0), n_hit = min(streak, 0)",
+    kind: ColumnKind::Integer,
     views: &[
         View {
             name: "n_hit",

@@ -167,6 +167,12 @@ mod tests {
                 ("n_hit".into(), vec![-3, 0]),
                 ("n_no_hit".into(), vec![0, 7]),
             ],
+            reals: vec![("omega".into(), vec![0.125, -3.0e-5])],
+            rotation: Some(Box::new(gsd::Rotation {
+                orientation: vec![[1.0, 0.0, 0.0, 0.0], [0.5, 0.0, 0.0, -0.75]],
+                moment_inertia: vec![[0.0, 0.0, 0.125], [0.0, 0.0, 0.5]],
+                angmom: vec![[0.0, 0.0, 0.0, 0.03125], [1e-5, 0.0, 0.0, -2.0]],
+            })),
         }
     }
 

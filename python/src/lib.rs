@@ -465,6 +465,28 @@ impl Simulation {
         Ok(d)
     }
 
+    /// The model's real-valued per-particle columns, as a dict of float64
+    /// arrays by name: for discs with friction, `omega` (angular velocity
+    /// about z, radians per time unit, counter-clockwise positive) and
+    /// `angle` (radians turned since the disc entered); empty for a model
+    /// that keeps none.
+    ///
+    /// ```python
+    /// sim = discflow.Simulation(discflow.example("bench-md-hopper-friction"))
+    /// sim.advance(100)
+    /// omega = sim.reals["omega"]
+    /// ```
+    #[getter]
+    fn reals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+        let state = self.lock()?;
+        let p = state.engine.world.particles();
+        let d = pyo3::types::PyDict::new(py);
+        for (name, _, values) in p.columns.reals() {
+            d.set_item(name, PyArray1::from_vec(py, values.to_vec()))?;
+        }
+        Ok(d)
+    }
+
     /// A lattice model's sites as a 2-D array of int8, row 0 the lowest:
     /// 1 a site holding a particle, 0 an open empty site, 2 an exit, -1 a
     /// closed site (or none stored); `None` for a model of discs. Row `r`,

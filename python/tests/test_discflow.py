@@ -283,6 +283,18 @@ def test_an_md_simulation_moves_in_model_time():
     assert np.abs(sim.velocities).max() > 0.0
 
 
+def test_discs_with_friction_turn_and_python_reads_their_spins():
+    np = pytest.importorskip("numpy")
+    sim = discflow.Simulation(discflow.example("bench-md-hopper-friction"))
+    assert set(sim.reals) == {"omega", "angle"} and sim.counters == {}
+    sim.advance(100)
+    omega, angle = sim.reals["omega"], sim.reals["angle"]
+    assert omega.dtype == np.float64 and omega.shape == (2048,)
+    assert np.any(omega != 0) and np.any(angle != 0)
+    frictionless = discflow.Simulation(discflow.example("bench-md-hopper-flow"))
+    assert frictionless.reals == {}
+
+
 def test_a_simulation_checks_its_point_and_replica():
     scenario = discflow.Scenario.from_toml(SWEEP, set=SHORT)
     with pytest.raises(discflow.ScenarioError, match=r"point: expected 0 \.\.= 1 \(the study has 2 points\)"):

@@ -101,6 +101,13 @@ CASES = {
         10,
         ["d1", "d1.4"],
     ),
+    # MD with friction: the real columns omega and angle, HOOMD's rotation chunks
+    "md-friction": (
+        discflow.example_text("bench-md-hopper-friction"),
+        {"particles.0.count": 300, "model.dt": 0.01, "run.warmup": 20, "run.measure": 30},
+        10,
+        ["d1"],
+    ),
 }
 
 
@@ -129,8 +136,9 @@ def test_gsd_frames_read_by_gsd_python_match_the_xyz_frames(tmp_path, case):
             centre = log["discflow/box_centre"]
             np.testing.assert_allclose(centre, x["origin"] + x["size"] / 2, rtol=0, atol=1e-12)
             columns = [n for n in x["names"] if n not in ("species", "pos", "velo", "radius", "diameter", "active")]
-            # the model's columns: the Tetris counters in Monte Carlo, none in MD
-            assert columns == (["n_hit", "n_no_hit"] if case == "monte-carlo" else [])
+            # the model's columns: the Tetris counters in Monte Carlo, none in
+            # frictionless MD, the spin and angle of discs with friction
+            assert columns == {"monte-carlo": ["n_hit", "n_no_hit"], "md-friction": ["omega", "angle"]}.get(case, [])
             for name in ("position", "velocity", "diameter", *columns, "active"):
                 got = log[f"particles/discflow/{name}"]
                 assert got.dtype == (np.uint8 if name == "active" else x[name].dtype), name
@@ -144,7 +152,7 @@ def test_gsd_frames_read_by_gsd_python_match_the_xyz_frames(tmp_path, case):
             names = np.array(p.types)[p.typeid]
             np.testing.assert_array_equal(names, [f"d{d:g}" for d in x["diameter"]])
     moving = any(np.any(f["velocity"] != 0) for f in xyz)
-    assert moving == (case == "md-bidisperse")
+    assert moving == case.startswith("md-")
     counting = any(np.any(f.get("n_no_hit", 0) != 0) for f in xyz)
     assert counting == (case == "monte-carlo")
 
@@ -166,3 +174,30 @@ def test_a_gsd_frame_starts_a_simulation_where_the_trajectory_left_it(tmp_path):
     sim = discflow.Simulation(discflow.Scenario.from_toml(SMALL, set={"placement": placement}))
     np.testing.assert_array_equal(sim.positions, positions)
     np.testing.assert_array_equal(sim.counters["n_hit"], last.log["particles/discflow/n_hit"])
+
+
+def test_rotating_discs_carry_hoomds_orientation_angular_momentum_and_moment_of_inertia(tmp_path):
+    text, overrides, every, _ = CASES["md-friction"]
+    scenario = discflow.Scenario.from_toml(
+        text, set={**overrides, "run.replicas": 1, "observers": observers(every)}
+    )
+    scenario.run(out=tmp_path / "friction", progress=False)
+    spinning = False
+    with gsd.hoomd.open(tmp_path / "friction/trajectories/p0000-r0000.gsd") as trajectory:
+        for frame in trajectory:
+            log, p = frame.log, frame.particles
+            omega, angle = log["particles/discflow/omega"], log["particles/discflow/angle"]
+            d = log["particles/discflow/diameter"]
+            inertia = d * d * d * d / 8  # a uniform disc of mass d², I = m d² / 8
+            zero = np.zeros_like(d)
+            np.testing.assert_array_equal(
+                p.moment_inertia, np.stack([zero, zero, inertia], axis=1).astype(np.float32)
+            )
+            half = angle / 2
+            q = np.stack([np.cos(half), zero, zero, np.sin(half)], axis=1)
+            np.testing.assert_allclose(p.orientation, q.astype(np.float32), rtol=1e-6, atol=1e-7)
+            momentum = 2 * inertia * omega
+            angmom = np.stack([-momentum * np.sin(half), zero, zero, momentum * np.cos(half)], axis=1)
+            np.testing.assert_allclose(p.angmom, angmom.astype(np.float32), rtol=1e-6, atol=1e-12)
+            spinning |= bool(np.any(omega != 0))
+    assert spinning, "no disc ever turned"

@@ -227,6 +227,14 @@ fn deserialize(
                 path = candidate;
             }
         }
+        // a model without friction law has discs that do not rotate
+        let message = if path == "model.friction" {
+            format!(
+                "this model's particles do not rotate, so they take no friction law (friction is an option of MolecularDynamics); {message}"
+            )
+        } else {
+            message
+        };
         source.error(&path, message, origins)
     })
 }

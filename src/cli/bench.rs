@@ -16,7 +16,8 @@ pub(super) struct BenchArgs {
     /// A scenario to time instead of the built-in benchmark systems.
     scenario: Option<PathBuf>,
     /// Built-in system: hard-disc-070, hard-disc-045, tetris-hopper, md-box,
-    /// md-hopper, md-hopper-flow, lattice-tetris-hopper, or all.
+    /// md-hopper, md-hopper-flow, md-hopper-friction, lattice-tetris-hopper,
+    /// or all.
     #[arg(long, default_value = "all")]
     system: String,
     /// Timed steps (cycles or MD steps) per repetition (default: the

@@ -4,7 +4,7 @@
 
 use std::sync::{Arc, OnceLock};
 
-use discflow_core::columns::{ColumnSpec, View};
+use discflow_core::columns::{ColumnKind, ColumnSpec, View};
 use discflow_core::error::{non_negative, positive};
 use discflow_core::sites::{MODEL_BITS, OCCUPIED, OPEN};
 use discflow_core::{
@@ -97,6 +97,7 @@ fn twenty() -> u64 {
 pub const ORIENTATION: ColumnSpec = ColumnSpec {
     name: "orientation",
     summary: "the diagonal a particle lies along: 0 up-right/down-left, 1 up-left/down-right",
+    kind: ColumnKind::Integer,
     views: &[] as &[View],
 };
 

@@ -44,7 +44,7 @@ pub use shake::LatticeShake;
 pub use tetris::LatticeTetris;
 pub use void_model::VoidModel;
 
-use discflow_core::columns::{ColumnSpec, View};
+use discflow_core::columns::{ColumnKind, ColumnSpec, View};
 use discflow_core::error::positive;
 use discflow_core::hop::{HopProposal, HopRule};
 use discflow_core::{
@@ -125,11 +125,13 @@ fn exclusion() -> Box<dyn HopRule> {
 const HOPS_COLUMN: ColumnSpec = ColumnSpec {
     name: HOPS,
     summary: "the hops a particle made (a hop out through an exit counts)",
+    kind: ColumnKind::Integer,
     views: &[] as &[View],
 };
 const DESCENT_COLUMN: ColumnSpec = ColumnSpec {
     name: DESCENT,
     summary: "the rows a particle moved down, net (minus the rows it moved up)",
+    kind: ColumnKind::Integer,
     views: &[] as &[View],
 };
 

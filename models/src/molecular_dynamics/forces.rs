@@ -8,9 +8,9 @@ use super::pair_forces::{
 };
 use crate::neighbor_list::NeighborList;
 
-/// Working arrays kept between steps.
+/// Working arrays of the frictionless force pass, kept between steps.
 #[derive(Default)]
-pub(super) struct ForceScratch {
+pub struct ForceScratch {
     split: SplitScratch,
 }
 
@@ -22,11 +22,13 @@ impl ForceScratch {
 
 /// What the force pass reads of the particles that no step changes.
 #[derive(Default)]
-pub(super) struct Fixed {
-    pub inv_mass: Vec<f64>,
+pub struct Fixed {
+    /// Each particle's `1 / m`.
+    pub(crate) inv_mass: Vec<f64>,
     /// `Some(r)` when every disc has radius `r`.
-    pub same_radius: Option<f64>,
-    pub gravity: f64,
+    pub(crate) same_radius: Option<f64>,
+    /// `g`.
+    pub(crate) gravity: f64,
 }
 
 impl Fixed {

@@ -10,6 +10,7 @@ use super::MolecularDynamics;
 use super::awake::with_pool_awake;
 use super::drift::{DriftContext, Stale, fastest, kick, kick_and_drift};
 use super::forces::{Fixed, ForceScratch, accelerations};
+use super::spin::{NoSpin, Spin};
 use crate::neighbor_list::NeighborList;
 
 /// More particles than this to move the reference of, in one step, and
@@ -17,9 +18,12 @@ use crate::neighbor_list::NeighborList;
 const MOVED_MAX: usize = 16;
 
 /// One replica's MD state, generic over the contact law so that the
-/// built-in law is inlined into the force loop.
-pub struct MdDynamics<C: ?Sized + ContactLaw> {
+/// built-in law is inlined into the force loop, and over what turns the
+/// discs ([`NoSpin`] for frictionless discs, [`super::Rotation`] under a
+/// friction law).
+pub struct MdDynamics<C: ?Sized + ContactLaw, S: Spin = NoSpin> {
     contact: Box<C>,
+    spin: S,
     dt: f64,
     recycler: Recycler,
     accel: Vec<DVec2>,
@@ -37,10 +41,25 @@ pub struct MdDynamics<C: ?Sized + ContactLaw> {
 }
 
 impl<C: ?Sized + ContactLaw> MdDynamics<C> {
-    /// The integrator for one replica of `model`, with the contact law `contact`.
+    /// The integrator for one replica of `model`, with the contact law
+    /// `contact`, for discs that do not turn.
     pub fn new(contact: Box<C>, model: &MolecularDynamics, recycler: Recycler) -> Self {
+        Self::turning(contact, NoSpin, model, recycler)
+    }
+}
+
+impl<C: ?Sized + ContactLaw, S: Spin> MdDynamics<C, S> {
+    /// The integrator for one replica of `model`, with the contact law
+    /// `contact`, whose discs turn as `spin` says.
+    pub fn turning(
+        contact: Box<C>,
+        spin: S,
+        model: &MolecularDynamics,
+        recycler: Recycler,
+    ) -> Self {
         Self {
             contact,
+            spin,
             dt: model.dt,
             recycler,
             accel: Vec::new(),
@@ -63,6 +82,11 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         &self.neighbors
     }
 
+    /// What turns the discs (for tests and diagnostics).
+    pub fn spin(&self) -> &S {
+        &self.spin
+    }
+
     /// Whether this step runs split over the threads of the current pool:
     /// a large replica (`accel` holds one entry a particle once set up) in
     /// a pool of more than one thread.
@@ -71,10 +95,10 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     }
 
     /// Accelerations of every particle from the current positions and
-    /// velocities ([`accelerations`]).
-    fn compute_accelerations(&mut self, world: &World) {
+    /// velocities ([`Spin::accelerations`]), `dt` after the last ones.
+    fn compute_accelerations(&mut self, world: &World, dt: f64) {
         let split = self.split();
-        accelerations(
+        self.spin.accelerations(
             &*self.contact,
             &self.neighbors,
             world,
@@ -82,6 +106,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             &mut self.accel,
             &mut self.scratch,
             split,
+            dt,
         );
     }
 
@@ -140,7 +165,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
     }
 }
 
-impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
+impl<C: ?Sized + ContactLaw, S: Spin> Dynamics for MdDynamics<C, S> {
     fn setup(&mut self, world: &mut World, _rng: &mut SimRng) -> Result<()> {
         let n = world.len();
         self.accel = vec![DVec2::ZERO; n];
@@ -153,7 +178,8 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             .fold(f64::INFINITY, f64::min);
         self.recycler.setup(world)?;
         self.neighbors.build(world, self.split());
-        self.compute_accelerations(world);
+        self.spin.setup(world);
+        self.compute_accelerations(world, 0.0);
         Ok(())
     }
 
@@ -163,6 +189,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             + self.neighbors.heap_bytes()
             + self.scratch.heap_bytes()
             + self.recycler.heap_bytes()
+            + self.spin.heap_bytes()
     }
 
     fn save_state(&self) -> Result<serde_json::Value> {
@@ -171,6 +198,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
             neighbors: self.neighbors.clone(),
             waiting: self.recycler.save_waiting(),
             step: self.step,
+            spin: self.spin.save()?,
         };
         discflow_core::checkpoint::save_state(&state)
     }
@@ -189,6 +217,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
         self.neighbors = s.neighbors;
         self.neighbors.restored(world);
         self.recycler.restore_waiting(s.waiting, n)?;
+        self.spin.restore(s.spin, n)?;
         self.step = s.step;
         Ok(())
     }
@@ -205,7 +234,7 @@ impl<C: ?Sized + ContactLaw> Dynamics for MdDynamics<C> {
     }
 }
 
-impl<C: ?Sized + ContactLaw> MdDynamics<C> {
+impl<C: ?Sized + ContactLaw, S: Spin> MdDynamics<C, S> {
     /// One step of velocity Verlet.
     ///
     /// Between builds the world's grid holds each disc where the list last
@@ -230,6 +259,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         self.recycler
             .retry_waiting(world, rng, events, |i| moved.push(i as u32));
 
+        self.spin.kick_and_turn(world, self.dt);
         let stale = self.kick_and_drift(world)?;
 
         // exits and reinjection, in index order
@@ -238,6 +268,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         }
         for k in 0..self.leaving.len() {
             let i = self.leaving[k];
+            self.spin.left(world, i as usize);
             if self.recycler.recycle(i as usize, world, rng, events) {
                 self.moved.push(i);
             } else {
@@ -258,7 +289,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
         {
             self.neighbors.build(world, self.split());
         }
-        self.compute_accelerations(world);
+        self.compute_accelerations(world, self.dt);
         let p = world.particles_mut();
         kick(
             &mut p.velocity,
@@ -267,6 +298,7 @@ impl<C: ?Sized + ContactLaw> MdDynamics<C> {
             self.dt,
             self.split(),
         );
+        self.spin.kick(world, self.dt);
         Ok(())
     }
 }
@@ -308,15 +340,16 @@ pub fn brute_force_accelerations(
     acc
 }
 
-impl<C: ?Sized + ContactLaw> MdDynamics<C> {
+impl<C: ?Sized + ContactLaw, S: Spin> MdDynamics<C, S> {
     /// The accelerations the integrator uses now.
     pub fn accelerations(&self) -> &[DVec2] {
         &self.accel
     }
 
     /// Accelerations from the world's current state through the
-    /// integrator's own Verlet list as it stands, not built again (for
-    /// tests: the list must hold every touching pair at every step).
+    /// integrator's own Verlet list as it stands, not built again, with
+    /// the frictionless force pass (for tests: the list must hold every
+    /// touching pair at every step).
     pub fn accelerations_from_its_list(&self, world: &World) -> Vec<DVec2> {
         let mut acc = vec![DVec2::ZERO; world.len()];
         let mut scratch = ForceScratch::default();
@@ -341,7 +374,7 @@ pub fn list_accelerations(world: &mut World, model: &MolecularDynamics) -> Vec<D
     md.accel = vec![DVec2::ZERO; world.len()];
     md.fixed = Fixed::of(world, model.gravity);
     md.neighbors.build(world, false);
-    md.compute_accelerations(world);
+    md.compute_accelerations(world, 0.0);
     md.accel
 }
 
@@ -353,4 +386,7 @@ struct MdState {
     neighbors: NeighborList,
     waiting: Vec<u32>,
     step: u64,
+    /// The rotational state of discs that turn (absent for those that do not).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    spin: Option<serde_json::Value>,
 }

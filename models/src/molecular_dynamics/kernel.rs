@@ -5,9 +5,10 @@
 use discflow_core::{ContactLaw, Dynamics, Recycler, inventory};
 use serde::de::DeserializeOwned;
 
-use super::{MdDynamics, MolecularDynamics};
-use crate::LinearSpringDashpot;
+use super::{MdDynamics, MolecularDynamics, Rotation};
 use crate::kernel::{Kernel, compiled, concrete};
+use crate::{CundallStrack, LinearSpringDashpot};
+use discflow_core::FrictionLaw;
 
 /// A registered contact law: builds its monomorphised integrator when a
 /// scenario's law is of its type. Register one with
@@ -40,11 +41,35 @@ fn build_law<C: ContactLaw + DeserializeOwned + 'static>(
 ) -> Option<Box<dyn Dynamics>> {
     let c = &*model.contact;
     let law: C = concrete(c, c.typetag_name(), C::typetag_name)?;
-    Some(Box::new(MdDynamics::new(
-        Box::new(law),
-        model,
-        recycler.clone(),
-    )))
+    Some(with_friction(Box::new(law), model, recycler.clone()))
+}
+
+/// The integrator of `model` with the contact law `law`: discs that do not
+/// turn, or that turn under the built-in friction law (inlined) or another
+/// one (through a virtual call per contact).
+fn with_friction<C: ?Sized + ContactLaw + 'static>(
+    law: Box<C>,
+    model: &MolecularDynamics,
+    recycler: Recycler,
+) -> Box<dyn Dynamics> {
+    let Some(friction) = &model.friction else {
+        return Box::new(MdDynamics::new(law, model, recycler));
+    };
+    let name = friction.typetag_name();
+    match concrete::<CundallStrack>(&**friction, name, CundallStrack::typetag_name) {
+        Some(cs) => Box::new(MdDynamics::turning(
+            law,
+            Rotation::new(Box::new(cs)),
+            model,
+            recycler,
+        )),
+        None => Box::new(MdDynamics::turning(
+            law,
+            Rotation::<dyn FrictionLaw>::new(friction.clone()),
+            model,
+            recycler,
+        )),
+    }
 }
 
 /// Whether a registered kernel inlines `model`'s law.
@@ -58,11 +83,7 @@ pub(super) fn build(model: &MolecularDynamics, recycler: Recycler) -> Box<dyn Dy
     if let Some(dynamics) = compiled::<MdKernel>(model, &recycler) {
         return dynamics;
     }
-    Box::new(MdDynamics::<dyn ContactLaw>::new(
-        model.contact.clone(),
-        model,
-        recycler,
-    ))
+    with_friction::<dyn ContactLaw>(model.contact.clone(), model, recycler)
 }
 
 /// Registers the MD integrator compiled for a contact law, so that its

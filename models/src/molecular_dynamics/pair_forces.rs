@@ -36,7 +36,7 @@ pub(super) fn same_radius(r: &[f64]) -> Option<f64> {
 /// alone (the spring constant `k / d²` of the built-in law): the compiler
 /// takes it out of the loop. The same operations on the same values, so
 /// the same bits.
-trait Radius: Copy {
+pub(super) trait Radius: Copy {
     /// The radius of particle `j`.
     ///
     /// # Safety
@@ -53,7 +53,7 @@ impl Radius for &[f64] {
 }
 
 #[derive(Clone, Copy)]
-struct Same(f64);
+pub(super) struct Same(pub(super) f64);
 
 impl Radius for Same {
     #[inline(always)]
