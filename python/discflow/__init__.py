@@ -272,6 +272,20 @@ class Simulation:
         return self._inner.counters
 
     @property
+    def reals(self) -> dict:
+        """The model's real-valued per-particle columns, by name, as float64
+        arrays: for molecular dynamics with friction ``{"omega": ...,
+        "angle": ...}``, the angular velocity about z (radians per time
+        unit, counter-clockwise positive) and the angle turned since the
+        start (radians); empty for a model that keeps none.
+
+        >>> sim = Simulation(example("bench-md-hopper-friction"))
+        >>> sorted(sim.reals)
+        ['angle', 'omega']
+        """
+        return self._inner.reals
+
+    @property
     def occupancy(self):
         """A lattice model's sites as a 2-D int8 array, row 0 the lowest: 1
         a site holding a particle, 0 an open empty site, 2 an exit, -1 a

@@ -489,3 +489,36 @@ impl<C: ?Sized + ContactLaw, F: ?Sized + FrictionLaw> PairPass<'_, C, F> {
         (pairs.old, pairs.new) = (old, new);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn c(i: u32, j: u32, h: f64) -> Contact {
+        Contact {
+            i,
+            j,
+            history: [h, -h],
+        }
+    }
+
+    #[test]
+    fn histories_are_found_in_order_and_new_contacts_start_at_zero() {
+        let old = [c(0, 3, 1.0), c(0, 7, 2.0), c(2, 1, 3.0), c(5, 6, 4.0)];
+        let mut cursor = 0;
+        // (0, 3) kept, (0, 5) new, (0, 7) kept, (2, 1) opened (skipped),
+        // (4, 9) new, (5, 6) kept, (9, 0) new past the end
+        let asks = [(0, 3), (0, 5), (0, 7), (4, 9), (5, 6), (9, 0)];
+        let got: Vec<f64> = asks
+            .iter()
+            .map(|&(i, j)| lookup(&old, &mut cursor, i, j)[0])
+            .collect();
+        assert_eq!(got, [1.0, 0.0, 2.0, 0.0, 4.0, 0.0]);
+        assert_eq!(cursor, old.len());
+        // a partner index above 2^16 keeps the order of the pair
+        let wide = [c(1, 70_000, 5.0), c(2, 0, 6.0)];
+        let mut cursor = 0;
+        assert_eq!(lookup(&wide, &mut cursor, 1, 70_000)[0], 5.0);
+        assert_eq!(lookup(&wide, &mut cursor, 2, 0)[1], -6.0);
+    }
+}
