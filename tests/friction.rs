@@ -337,7 +337,18 @@ fn collide(
         if touched && gap.length() > 1.05 {
             break;
         }
+        if touched && gap.length() < 1.0 {
+            assert_eq!(
+                run.md.spin().pair_contacts().len(),
+                1,
+                "the touching pair keeps a history"
+            );
+        }
     }
+    assert!(
+        run.md.spin().pair_contacts().is_empty(),
+        "the history is dropped when the contact opens"
+    );
     let p = run.world.particles();
     let dv = p.velocity[1] - p.velocity[0];
     // slip of 0 against 1 at the contact, normal n = -x̂ (from 1 to 0),

@@ -1106,3 +1106,49 @@ fn a_shaken_lattice_killed_with_sigkill_resumes_byte_identical() {
             .unwrap();
     assert!(r["unclogs"].as_u64().unwrap() > 10, "{}", r["unclogs"]);
 }
+
+#[test]
+fn a_frictional_frame_starts_another_run_with_its_spins_and_angles() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = scenario("bench/md-hopper-friction.toml");
+    let extra = [
+        "--set",
+        "particles.0.count=300",
+        "--set",
+        "run.warmup=200",
+        "--set",
+        "run.measure=100",
+    ];
+    let (xyz_file, gsd_file) = both_trajectories(dir.path(), &file, &extra, "50");
+    let last = gsd_frames(&gsd_file).pop().unwrap();
+    let (omega, angle) = (&last.reals[0], &last.reals[1]);
+    assert_eq!((omega.0.as_str(), angle.0.as_str()), ("omega", "angle"));
+    assert!(omega.1.iter().any(|w| *w != 0.0), "no disc turned");
+    for file in [&xyz_file, &gsd_file] {
+        let set = |s: &str| discflow::scenarios::Override::parse(s).unwrap();
+        let placement = format!(
+            "placement={{type=\"FromFile\", file=\"{}\", frame=-1, overlap_tolerance=0.05}}",
+            file.display()
+        );
+        let loaded = load_file(
+            &root().join("scenarios/bench/md-hopper-friction.toml"),
+            &[set("particles.0.count=300"), set(&placement)],
+        )
+        .unwrap();
+        let world = replica::initial_world(&loaded, 5).unwrap();
+        let p = world.particles();
+        // every value comes back bit for bit, from either format
+        assert_eq!(
+            p.columns.real("omega").unwrap(),
+            &omega.1[..],
+            "{}",
+            file.display()
+        );
+        assert_eq!(
+            p.columns.real("angle").unwrap(),
+            &angle.1[..],
+            "{}",
+            file.display()
+        );
+    }
+}
